@@ -1,0 +1,1 @@
+"""Stability and design analysis of the teleoperation schemes."""

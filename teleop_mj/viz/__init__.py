@@ -1,0 +1,1 @@
+"""Review of finished runs: Rerun recordings and paper-style figures."""
