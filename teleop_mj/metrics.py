@@ -1,0 +1,112 @@
+"""Figures of merit of a finished run, computed from the trace (estimates vs ground truth).
+
+* tracking: RMS over the run of ``x_slave(t) - x_master(t - T1)`` per axis (samples
+  with t >= T1), and that RMS relative to the master's range of motion
+  ``max x_master - min x_master`` on the axis;
+* human force: RMS of ``f_human_hat - f_human`` after ``t_settle`` (0.1 s, the observer's
+  reaching time plus filter start-up), relative to ``max |f_human|`` there;
+* environment force: RMS of ``f_env_hat - f_env`` over samples where contact has lasted
+  at least ``contact_settle`` (0.2 s: the impact transient and filter lag are excluded),
+  relative to ``max |f_env|`` over the whole run; axes carrying no force report null;
+* velocity estimation RMS per site and axis; contact time and number of transitions.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(a)))) if a.size else math.nan
+
+
+def settled_contact_mask(t: np.ndarray, in_contact: np.ndarray, settle: float) -> np.ndarray:
+    """True where the current contact episode has lasted at least ``settle`` seconds."""
+    mask = np.zeros(in_contact.shape, dtype=bool)
+    start = None
+    for k, c in enumerate(in_contact):
+        if c:
+            if start is None:
+                start = t[k]
+            mask[k] = t[k] - start >= settle - 1e-12
+        else:
+            start = None
+    return mask
+
+
+def delay_ticks(t: np.ndarray, delay: float) -> int:
+    """Whole ticks of a delay given the trace's tick spacing."""
+    if t.size < 2:
+        return 0
+    return int(round(delay / (t[1] - t[0])))
+
+
+def compute_metrics(
+    trace: dict[str, np.ndarray],
+    meta: dict[str, Any],
+    t_settle: float = 0.1,
+    contact_settle: float = 0.2,
+) -> dict[str, Any]:
+    """Metrics dictionary (JSON-ready; NaN/undefined values are None)."""
+    t = trace["t"]
+    n = trace["x_master"].shape[1]
+    axes = meta.get("axis_names", [str(i) for i in range(n)])
+    out: dict[str, Any] = {"ticks": int(t.size), "sim_time_s": float(t[-1]) if t.size else 0.0}
+
+    d1 = delay_ticks(t, meta.get("T1", 0.0))
+    xm, xs = trace["x_master"], trace["x_slave"]
+    track: dict[str, Any] = {}
+    for i, ax in enumerate(axes):
+        if t.size > d1:
+            err = xs[d1:, i] - xm[: t.size - d1, i]
+            rng = float(np.ptp(xm[:, i]))
+            rms = _rms(err)
+            track[ax] = {"rms_m": rms, "range_m": rng, "rel": rms / rng if rng > 0 else None}
+    out["tracking"] = track
+
+    late = t >= t_settle
+    fh: dict[str, Any] = {}
+    for i, ax in enumerate(axes):
+        if late.any():
+            rms = _rms(trace["f_human_hat"][late, i] - trace["f_human"][late, i])
+            peak = float(np.max(np.abs(trace["f_human"][late, i])))
+            fh[ax] = {"rms_N": rms, "max_N": peak, "rel": rms / peak if peak > 0 else None}
+    out["f_human"] = fh
+
+    cmask = settled_contact_mask(t, trace["in_contact"], contact_settle)
+    fe: dict[str, Any] = {"settled_samples": int(cmask.sum())}
+    for i, ax in enumerate(axes):
+        peak = float(np.max(np.abs(trace["f_env"][:, i]))) if t.size else 0.0
+        if cmask.any() and peak > 1e-9:
+            rms = _rms(trace["f_env_hat"][cmask, i] - trace["f_env"][cmask, i])
+            fe[ax] = {"rms_N": rms, "max_N": peak, "rel": rms / peak}
+        else:
+            fe[ax] = None
+    out["f_env"] = fe
+
+    vel: dict[str, Any] = {}
+    for site in ("master", "slave"):
+        vel[site] = {
+            ax: _rms(trace[f"v_{site}_hat"][late, i] - trace[f"v_{site}"][late, i])
+            for i, ax in enumerate(axes)
+        }
+    out["velocity_rms_m_s"] = vel
+
+    c = trace["in_contact"].astype(bool)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    out["contact"] = {
+        "time_s": float(c.sum() * dt),
+        "transitions": int(np.count_nonzero(np.diff(c.astype(np.int8)))),
+    }
+    return _clean(out)
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
