@@ -44,7 +44,9 @@ def _summary(metrics: dict[str, Any], wall: float, result: Any) -> str:
         lines.append(f"  tracking {ax}: rms(x_s - x_m^d1) = {v['rms_m']:.4g} m ({rel} of range)")
     for ax, v in metrics["f_human"].items():
         rel = "n/a" if v["rel"] is None else f"{100 * v['rel']:.2f} %"
-        lines.append(f"  f_human {ax}: rms err = {v['rms_N']:.4g} N ({rel} of max {v['max_N']:.3g} N)")
+        lines.append(
+            f"  f_human {ax}: rms err = {v['rms_N']:.4g} N ({rel} of max {v['max_N']:.3g} N)"
+        )
     for ax, v in metrics["f_env"].items():
         if ax == "settled_samples":
             continue
@@ -162,12 +164,23 @@ def make_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scenario headless, write trace + metrics")
     r.add_argument("scenario")
     r.add_argument("--out", required=True, help="output directory")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario value (dotted key), repeatable")
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value (dotted key), repeatable",
+    )
     r.add_argument("--rerun", metavar="FILE.rrd", help="save a Rerun recording")
     r.add_argument("--spawn", action="store_true", help="open a Rerun viewer live")
-    r.add_argument("--connect", nargs="?", const="", default=None, metavar="URL",
-                   help="stream to a running Rerun viewer (default URL if none given)")
+    r.add_argument(
+        "--connect",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="URL",
+        help="stream to a running Rerun viewer (default URL if none given)",
+    )
     r.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     r.add_argument("--chunk", type=int, default=20000, help="ticks per compiled chunk")
     r.set_defaults(func=cmd_run)

@@ -190,7 +190,9 @@ class Scenario(_Strict):
             ):
                 for key in keys:
                     if len(getattr(obj, key)) != n:
-                        raise ValueError(f"{site_name}.{grp}.{key}: needs {n} values (one per axis)")
+                        raise ValueError(
+                            f"{site_name}.{grp}.{key}: needs {n} values (one per axis)"
+                        )
         if self.operator.kind == "impedance":
             for key in ("K", "B"):
                 if len(getattr(self.operator, key)) != n:

@@ -57,8 +57,13 @@ def joint_mass_matrix(dyn: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
         m2, l1, c2 = dyn[M2], dyn[L1], dyn[C2]
         cq2 = math.cos(q[1])
         a22 = dyn[I2] + m2 * c2 * c2
-        out[0, 0] = (dyn[I1] + dyn[M1] * dyn[C1] * dyn[C1] + a22 + m2 * (l1 * l1 + 2.0 * l1 * c2 * cq2)
-                     + dyn[ARM1])
+        out[0, 0] = (
+            dyn[I1]
+            + dyn[M1] * dyn[C1] * dyn[C1]
+            + a22
+            + m2 * (l1 * l1 + 2.0 * l1 * c2 * cq2)
+            + dyn[ARM1]
+        )
         out[0, 1] = a22 + m2 * l1 * c2 * cq2
         out[1, 0] = out[0, 1]
         out[1, 1] = a22 + dyn[ARM2]

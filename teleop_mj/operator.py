@@ -49,7 +49,9 @@ def operator_arrays(op: Operator, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
 
 
 @njit(cache=True)
-def profile_eval(wp: np.ndarray, sines: np.ndarray, t: float, val: np.ndarray, dval: np.ndarray) -> None:
+def profile_eval(
+    wp: np.ndarray, sines: np.ndarray, t: float, val: np.ndarray, dval: np.ndarray
+) -> None:
     """Value and time derivative of the profile at time t (s)."""
     n = val.shape[0]
     npts = wp.shape[0]

@@ -122,7 +122,7 @@ class Plant:
             for j in range(2):
                 jnt = model.joint(f"{prefix}j{j + 1}")
                 idx[k + j] = model.jnt_qposadr[jnt.id]
-                idx[k + 12 + j] = model.jnt_dofadr[jnt.id]
+                idx[k + IDX_QVEL_M + j] = model.jnt_dofadr[jnt.id]
         for k, prefix in ((IDX_CTRL_M, "master/"), (IDX_CTRL_S, "slave/")):
             for j in range(2):
                 idx[k + j] = model.actuator(f"{prefix}j{j + 1}").id
@@ -192,7 +192,9 @@ class Plant:
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured joint positions (rad) of master and slave: all a controller may see."""
         d = self.data
-        return d.qpos[self.idx[IDX_QPOS_M : IDX_QPOS_M + 2]], d.qpos[self.idx[IDX_QPOS_S : IDX_QPOS_S + 2]]
+        return d.qpos[self.idx[IDX_QPOS_M : IDX_QPOS_M + 2]], d.qpos[
+            self.idx[IDX_QPOS_S : IDX_QPOS_S + 2]
+        ]
 
     @property
     def pointers(self) -> tuple[int, int]:

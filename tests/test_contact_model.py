@@ -1,0 +1,62 @@
+"""The wall realises eq. 22, F_e = K_e p + B_e v, in the engine (N/m, N s/m)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from teleop_mj.config import PROJECT_ROOT, load_scenario
+from teleop_mj.plant import IDX_QPOS_S, IDX_QVEL_S, IDX_S_CONTACT, Plant
+
+
+def _ik(x: float, y: float) -> tuple[float, float]:
+    c2 = (x * x + y * y - 2.0) / 2.0
+    q2 = np.arccos(c2)
+    return float(np.arctan2(y, x) - np.arctan2(np.sin(q2), 1.0 + np.cos(q2))), float(q2)
+
+
+@pytest.mark.parametrize("k_e,b_e", [(500.0, 5.0), (2000.0, 20.0), (20000.0, 50.0)])
+def test_contact_force_is_spring_damper(k_e: float, b_e: float) -> None:
+    sc = load_scenario(
+        PROJECT_ROOT / "scenarios/daly2013_contact.yaml",
+        [f"environment.wall.K_e={k_e}", f"environment.wall.B_e={b_e}"],
+    )
+    plant = Plant.from_scenario(sc)
+    m, d = plant.model, plant.data
+    origin = plant.task_origin_slave
+    site = m.site("slave/ee").id
+    qa = plant.idx[IDX_QPOS_S : IDX_QPOS_S + 2]
+    va = plant.idx[IDX_QVEL_S : IDX_QVEL_S + 2]
+    checked = 0
+    for pen in (0.0005, 0.002, 0.01, 0.03):
+        for y in (0.0, 0.3):
+            for vx in (0.0, 0.05, -0.02, 0.3):
+                d.qvel[:] = 0.0
+                d.qpos[qa] = _ik(origin[0] + sc.environment.wall.x + pen, origin[1] + y)
+                mujoco.mj_forward(m, d)
+                jac = np.zeros((3, m.nv))
+                mujoco.mj_jacSite(m, d, jac, None, site)
+                d.qvel[va] = np.linalg.solve(jac[:2, va], [vx, 0.0])
+                mujoco.mj_forward(m, d)
+                assert d.ncon == 1
+                p = -float(d.contact.dist[0])
+                expected = max(0.0, k_e * p + b_e * vx)
+                c = plant.idx[IDX_S_CONTACT]
+                force = float(d.sensordata[c + 1]) if d.sensordata[c] > 0 else 0.0
+                if expected == 0.0:
+                    assert force == 0.0  # unilateral: the wall never pulls
+                    continue
+                # 1 %: the brief's bound; the residual (~0.1 %) is MuJoCo's constraint
+                # regularisation with the flat solimp of STACK_NOTES.md
+                assert force == pytest.approx(expected, rel=1e-2)
+                assert p == pytest.approx(pen, rel=1e-6, abs=1e-12)
+                checked += 1
+    assert checked >= 25
+
+
+def test_no_contact_without_wall() -> None:
+    sc = load_scenario(PROJECT_ROOT / "scenarios/daly2013_free_motion.yaml")
+    plant = Plant.from_scenario(sc)
+    assert plant.model.npair == 0
+    assert plant.meta["wall"] is None

@@ -1,0 +1,114 @@
+"""Every shipped scenario runs; acceptance figures of the Daly-Wang runs; determinism."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from teleop_mj import loop
+from teleop_mj.cli import main
+from teleop_mj.config import PROJECT_ROOT, load_scenario
+from teleop_mj.metrics import compute_metrics
+
+SCEN = PROJECT_ROOT / "scenarios"
+DALY = sorted(
+    p
+    for p in SCEN.glob("*.yaml")
+    if yaml.safe_load(p.read_text()).get("scheme", "daly2013") == "daly2013"
+)
+
+
+@pytest.mark.parametrize("path", DALY, ids=lambda p: p.stem)
+def test_smoke(path: Path, tmp_path: Path) -> None:
+    out = tmp_path / path.stem
+    assert main(["run", str(path), "--out", str(out), "--quiet", "--set", "duration=0.05"]) == 0
+    tr = np.load(out / "trace.npz")
+    for key, _ in loop.TRACE_FIELDS:
+        assert key in tr.files
+    assert tr["t"].size == round(
+        0.05 / yaml.safe_load((out / "scenario.yaml").read_text())["control"]["period"]
+    )
+    assert json.loads((out / "metrics.json").read_text())["diverged"] is False
+
+
+@pytest.fixture(scope="module")
+def contact_run() -> loop.RunResult:
+    sc = load_scenario(SCEN / "daly2013_contact.yaml", ["duration=3.5"])
+    return loop.run(loop.build(sc))
+
+
+@pytest.fixture(scope="module")
+def free_run() -> loop.RunResult:
+    sc = load_scenario(SCEN / "daly2013_free_motion.yaml", ["duration=3.0"])
+    return loop.run(loop.build(sc))
+
+
+def test_contact_force_estimate(contact_run: loop.RunResult) -> None:
+    r = contact_run
+    assert not r.diverged, r.message
+    m = compute_metrics(r.trace, r.meta)
+    assert m["f_env"]["settled_samples"] > 50000  # > 0.5 s of settled contact
+    fe = m["f_env"]["x"]
+    # acceptance: RMS(f_env_hat - f_env) <= 5 % of max |f_env| once contact lasted 0.2 s
+    assert fe["rel"] <= 0.05, fe
+    assert m["f_env"]["y"] is None  # the wall is frictionless: no force along y
+    # the settled contact force is real, not just the impact peak
+    settled = r.trace["f_env"][r.trace["in_contact"], 0]
+    assert np.median(settled) > 0.5
+    for ax in ("x", "y"):
+        assert m["f_human"][ax]["rel"] <= 0.05, m["f_human"]
+
+
+def test_free_motion_tracking(free_run: loop.RunResult) -> None:
+    r = free_run
+    assert not r.diverged, r.message
+    m = compute_metrics(r.trace, r.meta)
+    assert not r.trace["in_contact"].any()
+    for ax in ("x", "y"):
+        # acceptance: RMS(x_slave(t) - x_master(t - T1)) <= 1 % of the master's range
+        assert m["tracking"][ax]["range_m"] > 0.2
+        assert m["tracking"][ax]["rel"] <= 0.01, m["tracking"]
+        assert m["f_human"][ax]["rel"] <= 0.05, m["f_human"]
+
+
+def test_estimates_against_ground_truth(free_run: loop.RunResult) -> None:
+    tr = free_run.trace
+    late = tr["t"] > 0.1
+    # position estimates converge to the measurement (finite-time observer; within the
+    # 0.3 um boundary layer)
+    assert np.abs(tr["x_master_hat"][late] - tr["x_master"][late]).max() < 1e-6
+    assert np.abs(tr["x_slave_hat"][late] - tr["x_slave"][late]).max() < 1e-6
+    # velocity estimates within 1 cm/s of the engine's velocity
+    assert np.abs(tr["v_slave_hat"][late] - tr["v_slave"][late]).max() < 1e-2
+
+
+def test_same_seed_same_trace() -> None:
+    sc = load_scenario(SCEN / "daly2013_contact.yaml", ["duration=0.3", "environment.wall.x=0.0"])
+    a = loop.run(loop.build(sc))
+    b = loop.run(loop.build(sc))
+    for key in a.trace:
+        assert np.array_equal(a.trace[key], b.trace[key]), key
+
+
+def test_chunking_does_not_change_the_trace() -> None:
+    sc = load_scenario(SCEN / "daly2013_contact.yaml", ["duration=0.05", "environment.wall.x=0.0"])
+    a = loop.run(loop.build(sc), chunk_ticks=5000)
+    b = loop.run(loop.build(sc), chunk_ticks=777)
+    for key in a.trace:
+        assert np.array_equal(a.trace[key], b.trace[key]), key
+
+
+def test_multirate_runs() -> None:
+    sc = load_scenario(
+        SCEN / "daly2013_free_motion.yaml",
+        ["duration=0.5", "control.period=1e-4", "physics.timestep=1e-5"],
+    )
+    s = loop.build(sc)
+    assert s.steps_per_tick == 10 and s.ticks == 5000 and s.delay_ticks == (2500, 2500)
+    r = loop.run(s)
+    assert not r.diverged
+    assert np.allclose(np.diff(r.trace["t"]), 1e-4)
