@@ -10,6 +10,7 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -85,24 +86,37 @@ def cmd_run(args: argparse.Namespace) -> int:
         sink = RerunSink(stream, setup.meta)
         sink.start()
     progress = Progress(sc.duration, quiet=args.quiet)
-    views: dict[str, np.ndarray] = {}
+    # column views into the preallocated trace (in_contact as its 0/1 float column)
+    views: dict[str, np.ndarray] = {
+        name: setup.trace[:, sl][:, 0] if name in ("t", "in_contact") else setup.trace[:, sl]
+        for name, sl in setup.cols.items()
+    }
+
+    # Recording runs on a worker thread while the compiled loop (which releases the GIL)
+    # computes the next chunk; rows [k0, k1) are final once their chunk has returned.
+    pool = ThreadPoolExecutor(max_workers=1) if sink is not None else None
+    pending: list[Future[None]] = []
+
+    def send_rows(k0: int, k1: int) -> None:
+        assert sink is not None
+        sink.send(views, k0, k1)
 
     def on_chunk(s: loop.Setup, k0: int, k1: int) -> None:
         if k1 > k0:
             progress.update(float(s.trace[k1 - 1, 0]))
-        if sink is not None and k1 > k0:
-            for name, sl in s.cols.items():
-                arr = s.trace[:, sl]
-                views[name] = arr[:, 0] if name in ("t", "in_contact") else arr
-            views["in_contact"] = views["in_contact"].astype(bool)
-            sink.send(views, k0, k1)
+        if pool is not None and k1 > k0:
+            if pending:
+                pending[-1].result()  # one chunk in flight at a time, in order
+            pending.append(pool.submit(send_rows, k0, k1))
 
     t0 = time.perf_counter()
     with progress:
         result = loop.run(setup, chunk_ticks=args.chunk, on_chunk=on_chunk)
-    wall = time.perf_counter() - t0
+        if pending:
+            pending[-1].result()
     if sink is not None:
         sink.finish()
+    wall = time.perf_counter() - t0
     loop.save_trace(out / "trace.npz", result.trace, result.meta)
     metrics = compute_metrics(result.trace, result.meta)
     metrics.update(

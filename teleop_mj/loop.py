@@ -122,7 +122,7 @@ def _finite_rows(vec, rows) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_ticks(
     k0, k1, r, mp, dp, qpos, ctrl, sens, idx, origin,
     dyn_m, vm, mm, pm, scm, zcm, zsm,
