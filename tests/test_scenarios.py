@@ -112,3 +112,40 @@ def test_multirate_runs() -> None:
     r = loop.run(s)
     assert not r.diverged
     assert np.allclose(np.diff(r.trace["t"]), 1e-4)
+
+
+def test_scripted_operator_force_is_applied() -> None:
+    # a scripted force: ramp to 5 N on x, hold, plus a 1 N, 2 Hz sine on y
+    sc = load_scenario(
+        SCEN / "daly2013_free_motion.yaml",
+        [
+            "duration=0.4",
+            "operator.kind=scripted",
+            "operator.profile.waypoints=[[0.0, 0.0, 0.0], [0.2, 5.0, 0.0]]",
+            "operator.profile.sines=[{axis: 1, amplitude: 1.0, freq_hz: 2.0}]",
+        ],
+    )
+    r = loop.run(loop.build(sc))
+    t, fh = r.trace["t"], r.trace["f_human"]
+    k = np.searchsorted(t, 0.3)
+    assert fh[k, 0] == pytest.approx(5.0, abs=1e-12)
+    assert fh[k, 1] == pytest.approx(np.sin(2 * np.pi * 2.0 * t[k]), abs=1e-12)
+    # the master moves under the force: the engine applied it
+    assert r.trace["x_master"][-1, 0] > 1e-3
+
+
+def test_unknown_payload_biases_the_force_estimate() -> None:
+    # a 0.5 kg payload on the slave tip that the controller model does not know shows up
+    # as a (wrong) environment force estimate in free motion: model error is studied
+    base = ["duration=1.5"]
+    nominal = loop.run(loop.build(load_scenario(SCEN / "daly2013_free_motion.yaml", base)))
+    heavy = loop.run(
+        loop.build(
+            load_scenario(SCEN / "daly2013_free_motion.yaml", base + ["slave.plant.payload_kg=0.5"])
+        )
+    )
+    late = nominal.trace["t"] > 0.6
+    err_nom = np.abs(nominal.trace["f_env_hat"][late]).max()
+    err_heavy = np.abs(heavy.trace["f_env_hat"][late]).max()
+    assert not heavy.diverged
+    assert err_heavy > 5 * err_nom
