@@ -384,15 +384,20 @@ def _stable_at_zero(mats: Sequence[FloatArray]) -> bool:
 
 
 def _decoupled_blocks(mats: Sequence[FloatArray]) -> list[list[FloatArray]]:
-    """Split the RFDE into the independent subsystems of its sparsity pattern.
+    """Split the RFDE into the subsystems whose characteristic determinants multiply.
 
-    The connected components of the graph with an edge i-j where any ``A_k[i, j] != 0``
-    give a simultaneous permutation to block-diagonal form; the characteristic
-    determinant is the product over blocks, so the delay margin is the minimum over
-    blocks. Identical blocks (identical axes) are returned once.
+    The strongly connected components of the directed graph with an edge j -> i where any
+    ``A_k[i, j] != 0`` give a simultaneous permutation to block-triangular form (the
+    condensation of the graph is acyclic); the characteristic determinant
+    ``det(sI - sum_k A_k z^k)`` is then the product of the determinants of the diagonal
+    blocks, so the delay margin is the minimum over blocks. This covers independent
+    subsystems (e.g. the axes of eq. 30) and one-way couplings: a cascade through a delay
+    (the slave following the master on an axis without environment, ``K_e = B_e = 0``)
+    leaves no delayed term inside any block, and such a block is delay-independent.
+    Identical blocks (identical axes) are returned once.
     """
     pattern = np.sum([np.abs(M) for M in mats], axis=0) > 0.0
-    n_comp, labels = connected_components(pattern, directed=False)
+    n_comp, labels = connected_components(pattern, directed=True, connection="strong")
     blocks: list[list[FloatArray]] = []
     seen: set[bytes] = set()
     for c in range(n_comp):
@@ -403,6 +408,12 @@ def _decoupled_blocks(mats: Sequence[FloatArray]) -> list[list[FloatArray]]:
             seen.add(key)
             blocks.append(block)
     return blocks
+
+
+def _delay_free(mats: Sequence[FloatArray]) -> bool:
+    """True when no delayed matrix ``A_1 ... A_m`` has a nonzero entry: the block is an
+    ODE ``x' = A0 x`` and, stable at tau = 0, stable for every delay."""
+    return all(not np.any(M) for M in mats[1:])
 
 
 # --- Method 1: Chen-Gu frequency sweep (Theorem 4.2) -----------------------------------
@@ -466,7 +477,7 @@ def _sweep_block(
     mats: Sequence[FloatArray], n_grid: int, w_min: float | None, w_max: float | None
 ) -> float:
     """Chen-Gu sweep for one decoupled block (stable at tau = 0 already checked)."""
-    if all(not np.any(M) for M in mats[1:]):
+    if _delay_free(mats):
         return math.inf
     # At a crossing, jw is an eigenvalue of A0 + sum_k A_k z^k with |z| = 1, so
     # |w| <= sum_k ||A_k||_2: no crossing lies above w_hi.
@@ -545,7 +556,9 @@ def rfde_margin_sweep(
     the smallest such tau; ``math.inf`` when no |z| reaches 1 (delay-independent).
 
     Requires stability at tau = 0 (``A0 + ... + Am`` Hurwitz); returns ``0.0`` otherwise.
-    Independent subsystems (e.g. the axes of eq. 30) are swept separately.
+    Independent subsystems (e.g. the axes of eq. 30) and the diagonal blocks of a one-way
+    coupling are swept separately (:func:`_decoupled_blocks`); a block without delayed
+    terms, such as an axis with ``K_e = B_e = 0``, is delay-independent.
     """
     mats = _as_rfde(A)
     if not _stable_at_zero(mats):
@@ -686,35 +699,63 @@ def rfde_rightmost_roots(
     return out[np.argsort(-out.real)]
 
 
-def _spectral_abscissa(mats: Sequence[FloatArray], tau: float, n_nodes: int) -> float:
-    """``max Re s`` over the characteristic roots at delay ``tau``.
+#: How many times :func:`_spectral_abscissa` doubles the number of nodes when no
+#: discretised eigenvalue polishes to a characteristic root.
+_NODE_DOUBLINGS = 3
+
+
+def _spectral_abscissa_at(mats: Sequence[FloatArray], tau: float, n_nodes: int) -> float:
+    """``max Re s`` over the characteristic roots resolved with ``n_nodes`` nodes;
+    ``-inf`` when none is.
 
     Candidates from the discretisation are polished in order of decreasing real part,
     stopping once the next candidate lies clearly left of the best root found (a
-    resolved root moves by far less than the 5 % slack under polishing).
+    resolved root moves by far less than the 5 % slack under polishing). The first
+    :data:`_MAX_CANDIDATES` are tried; when none of them resolves (spurious eigenvalues of
+    the discretisation right of every true root, e.g. a cluster near ``-c / tau`` from a
+    delayed term that does not feed back), the rest are tried too.
     """
-    if tau == 0.0:
-        return float(np.linalg.eigvals(np.sum(mats, axis=0)).real.max())
     eigs = _generator_eigs(mats, tau, n_nodes)
     eigs = eigs[np.isfinite(eigs) & (eigs.imag >= -1e-9 * (1.0 + np.abs(eigs)))]
     best = -math.inf
-    for s0 in eigs[np.argsort(-eigs.real)][:_MAX_CANDIDATES]:
+    for i, s0 in enumerate(eigs[np.argsort(-eigs.real)]):
+        if i >= _MAX_CANDIDATES and best > -math.inf:
+            break
         if s0.real < best - 0.05 * (1.0 + abs(s0)):
             break
         s = _polish(mats, tau, complex(s0))
         if s is not None:
             best = max(best, s.real)
-    if best == -math.inf:
-        raise RuntimeError(
-            f"no characteristic root resolved at tau = {tau:g} s with {n_nodes} nodes; "
-            "raise n_nodes"
-        )
     return best
+
+
+def _spectral_abscissa(mats: Sequence[FloatArray], tau: float, n_nodes: int) -> float:
+    """``max Re s`` over the characteristic roots at delay ``tau``.
+
+    :func:`_spectral_abscissa_at` with ``n_nodes`` nodes, doubled up to
+    :data:`_NODE_DOUBLINGS` times while no root is resolved. ``RuntimeError`` if none is
+    even then.
+    """
+    if tau == 0.0 or _delay_free(mats):
+        return float(np.linalg.eigvals(np.sum(mats, axis=0)).real.max())
+    nodes = n_nodes
+    for _ in range(_NODE_DOUBLINGS + 1):
+        best = _spectral_abscissa_at(mats, tau, nodes)
+        if best > -math.inf:
+            return best
+        nodes *= 2
+    raise RuntimeError(
+        f"no characteristic root resolved at tau = {tau:g} s with {n_nodes} to "
+        f"{nodes // 2} nodes; raise n_nodes"
+    )
 
 
 def _roots_block(
     mats: Sequence[FloatArray], tau_max: float, tau_min: float, growth: float, n_nodes: int
 ) -> float:
+    if _delay_free(mats):
+        return math.inf  # stable at tau = 0 already checked
+
     def alpha(tau: float) -> float:
         return _spectral_abscissa(mats, tau, n_nodes)
 
@@ -748,7 +789,8 @@ def rfde_margin_roots(
     ``math.inf`` when stable on the whole grid (stable up to ``tau_max``; a window of
     instability shorter than the grid ratio could be stepped over), ``0.0`` when unstable
     at tau = 0. ``decouple`` treats independent subsystems separately (same result,
-    faster).
+    faster). A block without delayed terms (after the decoupling, see
+    :func:`_decoupled_blocks`) is delay-independent and gives ``math.inf`` at once.
     """
     mats = _as_rfde(A)
     if not _stable_at_zero(mats):
