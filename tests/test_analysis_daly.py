@@ -389,3 +389,81 @@ def test_analyze() -> None:
     out = daly.analyze(daly.EXAMPLE_SETS["paper_sim"])
     assert out["delay_margin_s"] is None and out["delay_margin_roots_s"] is None
     assert out["delay_margin_with_filters_s"] is None and out["filter_spec"] is None
+
+
+# --- Degenerate cases: an axis without environment (K_e = B_e = 0) ---------------------
+
+
+def _free_axis(p: LinearParams) -> LinearParams:
+    """``p`` (one axis) plus a second axis with the same impedances and no wall."""
+    d = asdict(p)
+    return LinearParams(**{k: v + ([0.0] if k in ("Ke", "Be") else v) for k, v in d.items()})
+
+
+def test_free_axis_is_a_delay_free_cascade() -> None:
+    # K_e = B_e = 0: the slave follows the delayed master, nothing comes back. The delayed
+    # coupling A1 is one-way, so the strong components split the axis into the slave and
+    # the master, neither with a delayed term.
+    p = LinearParams(
+        Mm=[22.0], Bm=[32.0], Km=[22.0], Ms=[1.0], Bs=[4.0], Ks=[4.0], Ke=[0.0], Be=[0.0]
+    )
+    mats = daly.rfde_matrices(p)
+    assert np.any(mats[1]) and not np.any(mats[2])
+    blocks = daly._decoupled_blocks(list(mats))
+    assert sorted(b[0].shape[0] for b in blocks) == [2, 2]
+    assert all(not np.any(M) for b in blocks for M in b[1:])
+    assert daly.delay_margin_sweep(p) == math.inf
+    assert daly.delay_margin_roots(p) == math.inf
+    # Without the decoupling the discretisation has spurious eigenvalues right of the true
+    # roots (-2 double, -0.727 +- 0.686j); the search goes past them instead of failing.
+    assert daly.rfde_margin_roots(mats, decouple=False) == math.inf
+    for order in (1, 2):
+        spec = _spec((order, 30.0))
+        assert daly.delay_margin_with_filters(p, spec) == math.inf
+        assert daly.delay_margin_with_filters(p, spec, method="roots") == math.inf
+
+
+def test_free_axis_leaves_the_contact_margin() -> None:
+    # The margin of a two-axis set with one free axis is the contact axis' margin.
+    base = daly.EXAMPLE_SETS["experiment_run2_wall500"]
+    p = _free_axis(base)
+    sweep, roots = margins("experiment_run2_wall500")
+    assert daly.delay_margin_sweep(p) == pytest.approx(sweep, rel=AGREE_RTOL)
+    assert daly.delay_margin_roots(p) == pytest.approx(roots, rel=AGREE_RTOL)
+
+
+def test_free_motion_small_gain() -> None:
+    # No wall on any axis: G_s = 0, the small-gain test holds for any master.
+    p = LinearParams.uniform(2, **daly._PAPER_MASTER, **daly._PAPER_SLAVE, Ke=0.0, Be=0.0)
+    sg = daly.small_gain(p)
+    assert sg["gs_hinf"] == 0.0
+    assert sg["small_gain_ok"] is True
+    assert sg["min_master_mass"] == 0.0
+    rep = daly.analyze(p, _spec(F30))
+    assert rep["delay_margin_s"] is None
+    assert rep["delay_margin_roots_s"] is None
+    assert rep["delay_margin_with_filters_s"] is None
+
+
+def test_root_search_raises_nodes_before_failing(monkeypatch: pytest.MonkeyPatch) -> None:
+    name = "experiment_run2_wall500"
+    mats = daly.rfde_matrices(daly.EXAMPLE_SETS[name])
+    tau = 0.3
+    ref = daly._spectral_abscissa(mats, tau, 14)
+    real_eigs = daly._generator_eigs
+    calls: list[int] = []
+
+    def eigs(m, t, n_nodes):  # type: ignore[no-untyped-def]
+        calls.append(n_nodes)
+        e = real_eigs(m, t, n_nodes)
+        # Too few nodes: nothing that polishes to a root.
+        return e[:0] if n_nodes < 50 else e
+
+    monkeypatch.setattr(daly, "_generator_eigs", eigs)
+    assert daly._spectral_abscissa(mats, tau, 14) == pytest.approx(ref, rel=1e-9)
+    assert calls == [14, 28, 56]
+    calls.clear()
+    monkeypatch.setattr(daly, "_polish", lambda *_args: None)
+    with pytest.raises(RuntimeError, match="14 to 112 nodes"):
+        daly._spectral_abscissa(mats, tau, 14)
+    assert calls == [14, 28, 56, 112]

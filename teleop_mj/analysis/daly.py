@@ -615,11 +615,14 @@ def _newton_root(
     """Newton on the eigenvalue ``mu(s)`` of ``T(s)`` nearest 0: ``s <- s - mu / mu'`` with
     ``mu' = y^H T'(s) x / (y^H x)`` (x, y right and left eigenvectors). Quadratic also at
     semisimple multiple roots (identical axes), where Newton on ``det T`` is only linear.
-    ``None`` if it does not converge.
+    ``None`` if it does not converge or ``T(s)`` overflows.
     """
     s = complex(s0)
     for _ in range(max_iter):
-        T, dT = _char_matrix(mats, tau, s)
+        with np.errstate(over="ignore", invalid="ignore"):
+            T, dT = _char_matrix(mats, tau, s)
+        if not (np.all(np.isfinite(T)) and np.all(np.isfinite(dT))):
+            return None  # wandered far left: exp(-s tau) overflows
         mu, vl, vr = scipy.linalg.eig(T, left=True, right=True)
         k = int(np.argmin(np.abs(mu)))
         x, y = vr[:, k], vl[:, k]
