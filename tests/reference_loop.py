@@ -1,0 +1,390 @@
+"""A plain-Python reference twin of the compiled bilateral loop (teleop_mj.loop).
+
+Slow and readable on purpose: numpy arrays, one class per concept, the robot models
+through Pinocchio (:class:`teleop_mj.dynamics.ControllerModel` methods ``task_inertia``,
+``task_bias``, ``jacobian``, ``tip_position``; never the closed-form ``dyn`` vector), the
+channel as :class:`collections.deque` FIFOs, the filters as ``scipy.signal.lfilter`` one
+sample at a time, and MuJoCo stepped from Python through ``mj_step1``/``mj_step2``.
+Ground truth is read from the engine state (site poses and velocities, contact forces),
+not from the scene's sensors. Equations: SPEC.md (Daly & Wang) with the discretisation
+documented in teleop_mj/observer.py and teleop_mj/controllers.py:
+
+* the observer model is evaluated at the measured position X1 = fk(q) and the estimated
+  velocity X2hat, and so are Mbar, hbar in eqs. 9, 12, 13 and 20;
+* the observer advances by explicit Euler over the control period with the command the
+  robot actually got (the slave's after its optional low-pass);
+* the integral of eq. 19 uses the rectangle rule (value at tick k added after s_k).
+
+The ordering of a control tick of r physics steps follows loop.py's module docstring:
+step1, operator force; on the first step: measure, master (receive Fe_hat^d2, estimate,
+control, send), slave (receive the master packet^d1 and Fe_hat^dd, estimate, control,
+send), apply; step2; on the first step: record, then advance both observers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any
+
+import mujoco
+import numpy as np
+from scipy import signal
+
+from teleop_mj.config import LowPass, Operator, Scenario
+from teleop_mj.dynamics import ControllerModel
+from teleop_mj.loop import Setup
+
+
+def switch(e: np.ndarray, phi: float) -> np.ndarray:
+    """sign(e), or the saturation sat(e / phi) for a boundary layer phi > 0."""
+    if phi > 0.0:
+        return np.clip(e / phi, -1.0, 1.0)
+    return np.sign(e)
+
+
+class DelayLine:
+    """Constant delay of D ticks: a FIFO pre-filled with D copies of the initial packet.
+
+    Each tick the sender puts exactly one packet and the receiver takes exactly one, so
+    the receiver of tick k gets the packet put in tick k - D (or the initial one).
+    """
+
+    def __init__(self, delay_ticks: int, initial: np.ndarray) -> None:
+        self.fifo: deque[np.ndarray] = deque(np.array(initial, float) for _ in range(delay_ticks))
+
+    def send(self, packet: np.ndarray) -> None:
+        self.fifo.append(np.array(packet, float))
+
+    def recv(self) -> np.ndarray:
+        return self.fifo.popleft()
+
+
+class LowPassFilter:
+    """Butterworth low-pass (scipy.signal.butter) run one sample at a time with lfilter."""
+
+    def __init__(self, spec: LowPass | None, sample_period: float, n: int) -> None:
+        if spec is None:
+            self.b, self.a = np.array([1.0]), np.array([1.0])
+        else:
+            self.b, self.a = signal.butter(
+                spec.order, spec.cutoff_hz, btype="low", fs=1.0 / sample_period
+            )
+        self.zi = np.zeros((n, max(len(self.a), len(self.b)) - 1))
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample of each of the n channels."""
+        y, self.zi = signal.lfilter(self.b, self.a, x.reshape(-1, 1), axis=-1, zi=self.zi)
+        return y[:, 0]
+
+
+class Observer:
+    """Super-twisting observer, eqs. 5-8, with z2eq = LPF(z2); one per site."""
+
+    def __init__(self, model: ControllerModel, cfg: Any, h: float, q0: np.ndarray) -> None:
+        self.model = model
+        self.lam = np.array(cfg.lam, float)
+        self.alpha = np.array(cfg.alpha, float)
+        self.phi = cfg.boundary_layer
+        self.h = h
+        self.filter = LowPassFilter(cfg.filter, h, len(self.lam))
+        self.x1_hat = model.tip_position(q0)  # X1hat(0) = X1(0)
+        self.x2_hat = np.zeros_like(self.x1_hat)  # X2hat(0) = 0
+
+    def output(self, q: np.ndarray) -> None:
+        """Injections of the current tick and the model terms at (X1, X2hat)."""
+        self.q = q.copy()
+        self.x1 = self.model.tip_position(q)
+        e = self.x1 - self.x1_hat
+        sw = switch(e, self.phi)
+        self.z1 = self.lam * np.sqrt(np.abs(e)) * sw  # eq. 7
+        self.z2 = self.alpha * sw  # eq. 8
+        self.z2eq = self.filter.step(self.z2)
+        self.J = self.model.jacobian(q)
+        self.Mbar = self.model.task_inertia(q)
+        self.hbar = self.model.task_bias(q, self.x2_hat)
+
+    def advance(self, f_cmd: np.ndarray) -> None:
+        """Explicit Euler of eqs. 5-6 over one control period with the applied force."""
+        acc = np.linalg.solve(self.Mbar, f_cmd - self.hbar)
+        x1_new = self.x1_hat + self.h * (self.x2_hat + self.z1)
+        self.x2_hat = self.x2_hat + self.h * (acc + self.z2)
+        self.x1_hat = x1_new
+
+
+class Master:
+    """Computed torque + impedance, eqs. 9, 13-14."""
+
+    def __init__(self, sc: Scenario, model: ControllerModel, q0: np.ndarray) -> None:
+        imp = sc.master.impedance
+        self.Mt, self.Bt, self.Kt = (np.array(v, float) for v in (imp.M, imp.B, imp.K))
+        self.obs = Observer(model, sc.master.observer, sc.control.period, q0)
+
+    def control(self, q: np.ndarray, fe_d2: np.ndarray) -> np.ndarray:
+        """Joint torque tau_m from the measured q and the received Fe_hat^d2."""
+        o = self.obs
+        o.output(q)
+        self.fe_rx = fe_d2
+        self.fh_hat = o.Mbar @ o.z2eq  # eq. 9
+        v = (-self.Bt * o.x2_hat - self.Kt * o.x1_hat + self.fh_hat - fe_d2) / self.Mt  # eq. 14
+        self.f_cmd = o.Mbar @ v + o.hbar - self.fh_hat  # eq. 13
+        self.tau = o.J.T @ self.f_cmd
+        return self.tau
+
+    def packet(self) -> np.ndarray:
+        """What crosses to the slave: X1hat_m, X2hat_m, Fh_hat, z2eq_m of this tick."""
+        o = self.obs
+        return np.concatenate([o.x1_hat, o.x2_hat, self.fh_hat, o.z2eq])
+
+
+def planar_ik(model: ControllerModel, x: np.ndarray, elbow: float) -> np.ndarray:
+    """Joint angles of a two-link arm reaching task position x (law of cosines)."""
+    pin_model = model.model
+    l1 = float(np.linalg.norm(pin_model.jointPlacements[2].translation))
+    l2 = float(np.linalg.norm(pin_model.frames[model.tip_frame_id].placement.translation))
+    px, py = np.asarray(x, float) + model.task_origin
+    c2 = np.clip((px**2 + py**2 - l1**2 - l2**2) / (2.0 * l1 * l2), -1.0, 1.0)
+    q2 = math.atan2(math.copysign(1.0, elbow) * math.sqrt(1.0 - c2**2), c2)
+    q1 = math.atan2(py, px) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+    return np.array([q1, q2])
+
+
+class Slave:
+    """Integral sliding mode on the impedance error, eqs. 12, 19-20, optional command LPF."""
+
+    def __init__(
+        self, sc: Scenario, model: ControllerModel, master_model: ControllerModel, q0: np.ndarray
+    ) -> None:
+        imp, imp_m = sc.slave.impedance, sc.master.impedance
+        self.Mt, self.Bt, self.Kt = (np.array(v, float) for v in (imp.M, imp.B, imp.K))
+        self.Mtm, self.Btm, self.Ktm = (np.array(v, float) for v in (imp_m.M, imp_m.B, imp_m.K))
+        self.k_g = sc.slave.k_g
+        self.phi_s = sc.slave.sliding_boundary_layer
+        self.h = sc.control.period
+        self.master_model = master_model
+        self.elbow = float(sc.arms.elbow)
+        self.obs = Observer(model, sc.slave.observer, self.h, q0)
+        self.cmd_filter = LowPassFilter(sc.slave.command_filter, self.h, len(self.Mt))
+        self.integral = np.zeros_like(self.Mt)
+        self.er2_0 = np.zeros_like(self.Mt)
+
+    def control(
+        self, q: np.ndarray, pk_d1: np.ndarray, fe_dd: np.ndarray, first: bool
+    ) -> np.ndarray:
+        """Joint torque tau_s from the measured q, the master packet^d1 and Fe_hat^dd."""
+        o = self.obs
+        o.output(q)
+        n = len(self.Mt)
+        xm1, xm2, fhm, z2eqm = (pk_d1[i * n : (i + 1) * n] for i in range(4))
+        self.xm1 = xm1
+        self.fe_hat = -o.Mbar @ o.z2eq  # eq. 12
+        er1 = o.x1_hat - xm1
+        er2 = o.x2_hat - xm2
+        if first:
+            self.er2_0 = er2.copy()
+        self.s = er2 - self.er2_0 + self.integral  # eq. 19
+        self.integral = (
+            self.integral + self.h * (self.Bt * er2 + self.Kt * er1 + self.fe_hat) / self.Mt
+        )
+        # Mbar_m^-1(X1hat_m^d1): the master's model at the inverse kinematics of X1hat_m^d1
+        q_m = planar_ik(self.master_model, xm1, self.elbow)
+        mbar_m_inv_fh = np.linalg.solve(self.master_model.task_inertia(q_m), fhm)
+        bracket = (  # eq. 20
+            self.Kt / self.Mt * o.x1_hat
+            + self.Bt / self.Mt * o.x2_hat
+            - np.linalg.solve(o.Mbar, o.hbar)
+            + (self.Ktm / self.Mtm - self.Kt / self.Mt) * xm1
+            + (self.Btm / self.Mtm - self.Bt / self.Mt) * xm2
+            - (fhm / self.Mtm - mbar_m_inv_fh)
+            + fe_dd / self.Mtm
+            + self.fe_hat / self.Mt
+            + o.z2eq
+            - z2eqm
+            + self.k_g * switch(self.s, self.phi_s)
+        )
+        f_law = -o.Mbar @ bracket
+        self.tau = self.cmd_filter.step(o.J.T @ f_law)
+        self.f_cmd = np.linalg.solve(o.J.T, self.tau)  # the task force actually applied
+        return self.tau
+
+
+class HumanOperator:
+    """Scripted force or impedance toward a target, on the TRUE master tip state."""
+
+    def __init__(self, op: Operator) -> None:
+        self.op = op
+        self.wp = np.array(op.profile.waypoints, float)
+
+    def profile(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Cosine-ramp waypoints plus sines: value and time derivative at t."""
+        times, vals = self.wp[:, 0], self.wp[:, 1:]
+        if t <= times[0] or len(times) == 1:
+            val, dval = vals[0].copy(), np.zeros(vals.shape[1])
+        elif t >= times[-1]:
+            val, dval = vals[-1].copy(), np.zeros(vals.shape[1])
+        else:
+            j = int(np.searchsorted(times, t, side="right")) - 1
+            span = times[j + 1] - times[j]
+            s = (t - times[j]) / span
+            val = vals[j] + (vals[j + 1] - vals[j]) * 0.5 * (1.0 - math.cos(math.pi * s))
+            dval = (vals[j + 1] - vals[j]) * 0.5 * math.pi * math.sin(math.pi * s) / span
+        for sine in self.op.profile.sines:
+            stop = math.inf if sine.stop is None else sine.stop
+            if sine.start <= t < stop:
+                w = 2.0 * math.pi * sine.freq_hz
+                arg = w * (t - sine.start) + sine.phase
+                val[sine.axis] += sine.amplitude * math.sin(arg)
+                dval[sine.axis] += sine.amplitude * w * math.cos(arg)
+        return val, dval
+
+    def force(self, t: float, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        val, dval = self.profile(t)
+        if self.op.kind == "impedance":
+            f = np.array(self.op.K) * (val - x) + np.array(self.op.B) * (dval - v)
+        else:
+            f = val
+        return np.clip(f, -self.op.saturation, self.op.saturation)
+
+
+class ReferenceLoop:
+    """The bilateral step on a built :class:`~teleop_mj.loop.Setup`, in plain Python.
+
+    Uses the setup's MuJoCo model/data and its controller models (Pinocchio methods
+    only); keeps its own observers, channel and trace.
+    """
+
+    def __init__(self, setup: Setup) -> None:
+        sc = setup.scenario
+        self.sc = sc
+        self.m, self.d = setup.plant.model, setup.plant.data
+        m = self.m
+        self.r = int(round(sc.control.period / sc.physics.timestep))
+        h = sc.control.period
+        d1, d2 = (int(round(T / h)) for T in (sc.channel.T1, sc.channel.T2))
+        self.qadr = {
+            arm: [m.jnt_qposadr[m.joint(f"{arm}/j{j}").id] for j in (1, 2)]
+            for arm in ("master", "slave")
+        }
+        self.act = {
+            arm: [m.actuator(f"{arm}/j{j}").id for j in (1, 2)] for arm in ("master", "slave")
+        }
+        self.act_h = [m.actuator("human_x").id, m.actuator("human_y").id]
+        self.site_tip = {arm: m.site(f"{arm}/ee").id for arm in ("master", "slave")}
+        self.site_base = {arm: m.site(f"{arm}_base").id for arm in ("master", "slave")}
+        self.geom_tip = m.geom("slave/tip").id
+        self.geom_wall = m.geom("wall").id
+        self.origin = {
+            "master": setup.plant.task_origin_master,
+            "slave": setup.plant.task_origin_slave,
+        }
+        q_m, q_s = self.measure()
+        self.master = Master(sc, setup.master.model, q_m)
+        self.slave = Slave(sc, setup.slave.model, setup.master.model, q_s)
+        self.human = HumanOperator(sc.operator)
+        n = len(q_m)
+        self.n = n
+        self.line_ms = DelayLine(d1, np.concatenate([self.master.obs.x1_hat, np.zeros(3 * n)]))
+        self.line_sm = DelayLine(d2, np.zeros(n))
+        self.line_dd = DelayLine(d1 + d2, np.zeros(n))
+        self.rows: list[dict[str, Any]] = []
+
+    # --- the engine side: what a site may see, and ground truth -------------------------
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured joint positions of master and slave (rad)."""
+        return (self.d.qpos[self.qadr["master"]].copy(), self.d.qpos[self.qadr["slave"]].copy())
+
+    def tip_truth(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """True tip position (task frame) and velocity (base frame) from the engine state."""
+        d, tip, base = self.d, self.site_tip[arm], self.site_base[arm]
+        rot = d.site_xmat[base].reshape(3, 3)
+        pos = rot.T @ (d.site_xpos[tip] - d.site_xpos[base])
+        vel6 = np.zeros(6)
+        mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_SITE, tip, vel6, 0)
+        return pos[: self.n] - self.origin[arm], (rot.T @ vel6[3:])[: self.n]
+
+    def wall_force(self) -> tuple[bool, np.ndarray]:
+        """Contact force the slave tip applies to the wall (world = slave base axes)."""
+        f_on_wall = np.zeros(3)
+        found = False
+        for i in range(self.d.ncon):
+            con = self.d.contact[i]
+            geoms = (int(con.geom[0]), int(con.geom[1]))
+            if set(geoms) != {self.geom_tip, self.geom_wall}:
+                continue
+            found = True
+            f6 = np.zeros(6)
+            mujoco.mj_contactForce(self.m, self.d, i, f6)
+            f_world = con.frame.reshape(3, 3).T @ f6[:3]  # acting on geom2
+            f_on_wall += f_world if geoms[1] == self.geom_wall else -f_world
+        return found, f_on_wall[: self.n]
+
+    # --- the loop -----------------------------------------------------------------------
+
+    def tick(self, k: int) -> None:
+        """One control tick of r physics steps."""
+        m, d = self.m, self.d
+        for sub in range(self.r):
+            mujoco.mj_step1(m, d)
+            t = d.time
+            xm_true, vm_true = self.tip_truth("master")
+            f_human = self.human.force(t, xm_true, vm_true)
+            d.ctrl[self.act_h] = f_human
+            if sub == 0:
+                q_m, q_s = self.measure()
+                # master: receive Fe_hat^d2, estimate, control, send (estimates of tick k)
+                tau_m = self.master.control(q_m, self.line_sm.recv())
+                self.line_ms.send(self.master.packet())
+                # slave: receive the master packet^d1 and its own Fe_hat^dd
+                pk_d1 = self.line_ms.recv()
+                fe_dd = self.line_dd.recv()
+                tau_s = self.slave.control(q_s, pk_d1, fe_dd, first=(k == 0))
+                self.line_sm.send(self.slave.fe_hat)
+                self.line_dd.send(self.slave.fe_hat)
+                d.ctrl[self.act["master"]] = tau_m
+                d.ctrl[self.act["slave"]] = tau_s
+                row = {
+                    "t": t,
+                    "x_master": xm_true,
+                    "v_master": vm_true,
+                    "f_human": f_human,
+                    "q_master": q_m,
+                    "q_slave": q_s,
+                }
+                row["x_slave"], row["v_slave"] = self.tip_truth("slave")
+            mujoco.mj_step2(m, d)
+            if sub == 0:
+                found, f_env = self.wall_force()  # contacts and forces of time t
+                self.record(row, found, f_env)
+                self.master.obs.advance(self.master.f_cmd)
+                self.slave.obs.advance(self.slave.f_cmd)
+
+    def record(self, row: dict[str, Any], found: bool, f_env: np.ndarray) -> None:
+        ms, sl = self.master, self.slave
+        row.update(
+            x_master_hat=ms.obs.x1_hat,
+            x_slave_hat=sl.obs.x1_hat,
+            v_master_hat=ms.obs.x2_hat,
+            v_slave_hat=sl.obs.x2_hat,
+            f_human_hat=ms.fh_hat,
+            f_env=f_env,
+            f_env_hat=sl.fe_hat,
+            in_contact=found,
+            tau_master=ms.tau,
+            tau_slave=sl.tau,
+            x_master_hat_at_slave=sl.xm1,
+            f_env_hat_at_master=ms.fe_rx,
+            s_slave=sl.s,
+        )
+        for key, val in row.items():
+            if key != "in_contact" and not np.all(np.isfinite(val)):
+                raise FloatingPointError(f"reference: {key} not finite at t = {row['t']}")
+        self.rows.append({k: np.array(v, copy=True) for k, v in row.items()})
+
+    def run(self, ticks: int) -> dict[str, np.ndarray]:
+        """Run ``ticks`` control ticks; the trace as named arrays (like loop.unpack_trace)."""
+        for k in range(len(self.rows), ticks):
+            self.tick(k)
+        out = {key: np.array([row[key] for row in self.rows]) for key in self.rows[0]}
+        out["in_contact"] = out["in_contact"].astype(bool)
+        return out

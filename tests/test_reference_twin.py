@@ -1,0 +1,136 @@
+"""The compiled loop (teleop_mj.loop.run_ticks) against its plain-Python twin.
+
+Both run the same scenario on two identically built setups; the twin
+(tests/reference_loop.py) evaluates every robot model through Pinocchio and steps MuJoCo
+from Python, so the two differ only in floating-point paths.
+
+Tolerance: 1e-12 absolute (SI units) on every trace signal — estimates, commands, truth.
+Pinocchio's SE3 products and matrix inverses and the loop's closed form agree to a few
+ulps (~1e-16 m on X1 = fk(q), ~1e-16 relative on Mbar, hbar); the loop then amplifies
+that rounding by three gains, which the twin runs keep small (CONDITIONED below):
+
+* alpha / phi, the observer's injection gain inside its boundary layer: the force
+  estimates move by about Mbar alpha / phi * 1e-16 m. With the paper's gains
+  (alpha / phi ~ 7e8 s^-2) that alone is ~1e-10 N per tick, and explicit Euler of the
+  undamped error dynamics inside the layer grows it by ~3 % a tick; here alpha / phi =
+  2000 s^-2 at both sites (layers of 0.1 m and 0.03 m).
+* k_g / phi_s on the sliding variable: with the paper's pure sign(s) the slave command
+  jumps by 2 k_g Mbar (~1e3 N m) whenever rounding flips the sign of s, and s does
+  change sign nearly every tick; here a 5 m/s layer (k_g / phi_s = 150 s^-1).
+* K_e on the truth contact force: one ulp of the tip position (4e-16 m at 2-3 m from
+  the world origin) is K_e * 4e-16 N; here K_e = 200 N/m.
+
+A wrong equation, sign or ordering shows up at the size of the signal; even a master
+damping off by one part in 1e9 moves tau_master by ~6e-11 N m, 60 times the tolerance
+(test_twin_detects_a_wrong_gain).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from reference_loop import ReferenceLoop, switch
+
+from teleop_mj import loop
+from teleop_mj import observer as O
+from teleop_mj.config import PROJECT_ROOT, load_scenario
+
+SCENARIOS = PROJECT_ROOT / "scenarios"
+ATOL = 1e-12
+
+# short channel delays (200 ticks at r = 1, 20 at r = 10) so packets cross within the run
+SHORT = ["channel.T1=0.002", "channel.T2=0.002", "duration=0.05"]
+CONDITIONED = [
+    "master.observer.boundary_layer=0.1",
+    "slave.observer.boundary_layer=0.03",
+    "slave.sliding_boundary_layer=5.0",
+]
+# contact from the first tick: the tip starts 2 mm into a 200 N/m wall
+CONTACT = ["environment.wall.x=-0.002", "environment.wall.K_e=200"]
+MULTIRATE = ["control.period=1e-4"]
+CMD_FILTER = ["slave.command_filter.order=2", "slave.command_filter.cutoff_hz=100"]
+
+CASES = {
+    "contact-r1": ("daly2013_contact", CONTACT, 3000),
+    "contact-r10": ("daly2013_contact", CONTACT + MULTIRATE, 300),
+    "free-r1": ("daly2013_free_motion", [], 3000),
+    "free-r10-cmdfilter": ("daly2013_free_motion", MULTIRATE + CMD_FILTER, 300),
+}
+
+
+def run_pair(name: str, extra: list[str], ticks: int) -> tuple[dict, dict, loop.Setup]:
+    """Compiled trace, reference trace and the compiled setup of one scenario."""
+    sc = load_scenario(SCENARIOS / f"{name}.yaml", [*SHORT, *CONDITIONED, *extra])
+    fast, slow = loop.build(sc), loop.build(sc)
+    assert loop.advance(fast, ticks) == ticks
+    assert int(fast.status[0]) == loop.ST_OK
+    return loop.unpack_trace(fast, ticks), ReferenceLoop(slow).run(ticks), fast
+
+
+def max_differences(got: dict, ref: dict) -> dict[str, float]:
+    """max |compiled - reference| per trace signal (in_contact: count of mismatches)."""
+    out = {}
+    for key, val in got.items():
+        if key == "in_contact":
+            out[key] = float(np.count_nonzero(val != ref[key]))
+        else:
+            out[key] = float(np.max(np.abs(val - ref[key].reshape(val.shape))))
+    return out
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_twin_agrees(case: str) -> None:
+    name, extra, ticks = CASES[case]
+    got, ref, setup = run_pair(name, extra, ticks)
+    assert set(ref) == set(got)
+    diffs = max_differences(got, ref)
+    bad = {k: v for k, v in diffs.items() if v > ATOL}
+    assert not bad, f"{case}: compiled loop and reference differ: {bad}"
+
+    # the run exercised what it is meant to: packets crossed both ways, contact happened
+    d1, d2 = setup.delay_ticks
+    assert np.abs(got["f_env_hat_at_master"][d2 + 1 :]).max() > 1e-6
+    assert np.ptp(got["x_master_hat_at_slave"][d1 + 1 :], axis=0).max() > 1e-9
+    assert np.abs(got["s_slave"]).max() > 0.0
+    if "contact" in case:
+        assert got["in_contact"].all()
+        assert got["f_env"][:, 0].min() > 0.05
+
+
+def test_twin_detects_a_wrong_gain() -> None:
+    """A master damping off by one part in 1e9 shows up above the tolerance."""
+    name, extra, ticks = CASES["free-r10-cmdfilter"]
+    sc = load_scenario(SCENARIOS / f"{name}.yaml", [*SHORT, *CONDITIONED, *extra])
+    fast, slow = loop.build(sc), loop.build(sc)
+    loop.advance(fast, ticks)
+    twin = ReferenceLoop(slow)
+    twin.master.Bt = twin.master.Bt * (1.0 + 1e-9)
+    diffs = max_differences(loop.unpack_trace(fast, ticks), twin.run(ticks))
+    assert diffs["tau_master"] > 10 * ATOL
+
+
+def test_twin_detects_a_missing_term() -> None:
+    """Dropping Fe_hat^dd from eq. 20 in the twin breaks the agreement."""
+    name, extra, ticks = CASES["free-r10-cmdfilter"]
+    sc = load_scenario(SCENARIOS / f"{name}.yaml", [*SHORT, *CONDITIONED, *extra])
+    fast, slow = loop.build(sc), loop.build(sc)
+    loop.advance(fast, ticks)
+    twin = ReferenceLoop(slow)
+    control = twin.slave.control
+    twin.slave.control = lambda q, pk, fe_dd, first: control(q, pk, 0.0 * fe_dd, first)
+    diffs = max_differences(loop.unpack_trace(fast, ticks), twin.run(ticks))
+    assert diffs["tau_slave"] > 1e-6
+
+
+@pytest.mark.parametrize("phi", [0.0, 3e-7, 0.05])
+def test_injections_match_both_branches(phi: float) -> None:
+    """z1, z2 of eqs. 7-8 inside and outside the boundary layer (and pure sign)."""
+    e = np.array([-1.0, -0.06, -0.05, -0.01, -1e-7, 0.0, 1e-9, 3e-7, 0.02, 0.5])
+    lam, alpha = np.full(e.size, 50.0), np.full(e.size, 200.0)
+    z1, z2 = np.zeros(e.size), np.zeros(e.size)
+    O.injections(e, np.zeros(e.size), lam, alpha, phi, z1, z2)
+    sw = switch(e, phi)
+    np.testing.assert_allclose(z1, lam * np.sqrt(np.abs(e)) * sw, rtol=1e-15, atol=0.0)
+    np.testing.assert_allclose(z2, alpha * sw, rtol=1e-15, atol=0.0)
+    for ei, si in zip(e, sw, strict=True):
+        assert O.switch(ei, phi) == si
