@@ -1,0 +1,57 @@
+# Lichiardopol et al. section 4 at the upper end of the mass range: m = 10 kg.
+#
+# The heaviest load. The force estimate converges slowest here (exp(-K0 T0/m) = 1.9e-22 per
+# cycle: still complete within each phase 1), and tracking is slowest: the slave moves only
+# in phase 2, from rest, covering about K1 e (T - T0)^2 / (2 m) = 2.5e-4 e per cycle, so the
+# tracking error e-folds in about 40 s (rho(Q(10 kg)) = 0.99975 per cycle, eq. 14). Over 20 s
+# the slave stays far behind the master: this run checks stability and the force estimate,
+# not tracking.
+#
+# Everything but the mass (and name, description) is lichiardopol_example.yaml.
+#
+# Choices the paper leaves open (each one stated here):
+# - true mass: 10 kg = M_max, the heaviest load the controller is designed for. The master
+#   has the same m (identical robots, sect. 2; eqs. 1-2 use one m for both).
+# - duration 20 s: with the paper's gains the slave moves only during phase 2, starting from
+#   rest (phase 1's damper stops it every cycle), so it closes on the master with the slow
+#   mode of Q(m) (eq. 14): rho(Q(1 kg)) = 0.9975 per 10 ms cycle, e-folding in about 4 s.
+#   20 s lets the second half (where tracking is scored) show the settled behaviour of Fig. 5.
+# - target: a step to 0.25 m at t = 0 (one waypoint; the filter starts at rest with zero
+#   error). H(s) has a high-frequency gain of 5000 N/m, so the operator force saturates at
+#   +-100 N at once and the step is effectively a bounded push.
+# - control.period 1e-4 s: the controller's sample period (T0 = 50 samples, T = 100); the
+#   physics runs 10 steps of 1e-5 s per sample so the operator, the disturbance and the
+#   engine damper are resolved finer than the controller.
+# - integrator implicitfast: the phase-1 damper -K0 x_S' (K0/m up to 1e6 1/s) is an engine
+#   actuator whose velocity derivative MuJoCo integrates implicitly (backward Euler); see
+#   teleop_mj/schemes/lichiardopol.py.
+# - velocity estimator: backward difference (Savitzky-Golay window 2, order 1), the only FIR
+#   differentiator whose running sum telescopes, so the phase-1 impulse the master receives
+#   equals K0 times the slave's displacement, as in eq. 1.
+name: lichiardopol_mass_max
+description: Lichiardopol et al. sect. 4 at m = M_max = 10 kg (slowest tracking, rho(Q) = 0.99975 per cycle)
+scheme: lichiardopol
+duration: 20.0
+physics: {timestep: 1.0e-5, integrator: implicitfast}
+control:
+  period: 1.0e-4        # s, controller sample period
+  T: 0.01               # s, cycle period (sect. 4)
+  T0: 0.005             # s, force-estimation phase, T/2 (sect. 4)
+  K0: 1.0e5             # N s/m, eq. 1
+  K1: 200.0             # N/m, eq. 2
+  K2: 1.0               # N s/m, eq. 2
+  mass_range: [0.1, 10.0]   # kg, [M_min, M_max] (sect. 4)
+  velocity_estimator: {window: 2, polyorder: 1}
+plant:
+  mass: 10.0            # kg, true m of the slave (cart + load); unknown to the controller
+  master_mass: null     # null = identical robots (the master has the same m)
+operator:               # eq. 47: H(s) = K_d (T_d s + 1) / (T_pls s + 1), saturated
+  K_d: 500.0
+  T_d: 1.0
+  T_pls: 0.1
+  saturation: 100.0     # N
+  target:
+    - [0.0, 0.25]       # [t (s), x_d (m)]: step from 0 to 0.25 m at t = 0
+environment:
+  disturbance: {amplitude: 0.5, freq_hz: 1.0, phase: 0.0, offset: 0.0}   # N, Hz, rad, N
+divergence_limit: 10.0  # m

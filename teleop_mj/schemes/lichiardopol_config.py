@@ -1,0 +1,235 @@
+"""Scenario schema of the Lichiardopol et al. cyclic switching scheme (strict, typed, defaulted).
+
+A scenario file has ``scheme: lichiardopol``. Unknown keys, wrong types and out-of-range or
+inconsistent values raise :class:`teleop_mj.config.ScenarioError` with one line naming the
+field; ``--set dotted.key=value`` overrides go through :func:`teleop_mj.config.apply_overrides`
+before validation. Every default below is the paper's section 4 example.
+
+Rates become integer ticks once, here: ``control.period`` must be a whole multiple of
+``physics.timestep``, and ``control.T`` and ``control.T0`` whole multiples of
+``control.period`` (otherwise the phases would not start on a control sample).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from teleop_mj.config import MODELS_DIR, ScenarioError, apply_overrides
+
+StrictPos = Annotated[float, Field(gt=0.0)]
+Pos = Annotated[float, Field(ge=0.0)]
+
+CART_MASS_KG = 0.05
+"""Mass of the bare cart of ``models/slider1.xml`` (its explicit inertial); loads add to it."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False, validate_default=True)
+
+
+def _whole(ratio: float) -> bool:
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio)
+
+
+class Physics(_Strict):
+    """Engine integration. The phase-1 damper is stiff (``K0 / m`` up to 1e6 1/s): it needs an
+    integrator that treats actuator velocity derivatives implicitly (MuJoCo's ``implicitfast``
+    or ``implicit``; ``euler`` does so only for joint damping and would diverge)."""
+
+    timestep: StrictPos = 1e-5  # s
+    integrator: Literal["implicitfast", "implicit"] = "implicitfast"
+
+
+class VelocityEstimator(_Strict):
+    """Causal Savitzky-Golay differentiator on the last ``window`` sampled positions.
+
+    ``polyorder`` defaults to ``min(2, window - 1)``; window 2 is the backward difference.
+    """
+
+    window: Annotated[int, Field(ge=2, le=16)] = 2
+    polyorder: Annotated[int, Field(ge=1)] | None = None
+
+    @model_validator(mode="after")
+    def _order(self) -> VelocityEstimator:
+        if self.polyorder is not None and self.polyorder >= self.window:
+            raise ValueError(
+                f"control.velocity_estimator.polyorder: {self.polyorder} must be < window "
+                f"({self.window})"
+            )
+        return self
+
+    @property
+    def order(self) -> int:
+        return min(2, self.window - 1) if self.polyorder is None else self.polyorder
+
+
+class Control(_Strict):
+    """The cyclic switching controller (sect. 3.1, eqs. 1-2) and what it knows of the plant."""
+
+    period: StrictPos = 1e-4  # s, sample period of the digital controller
+    T: StrictPos = 0.01  # s, cycle period
+    T0: StrictPos = 0.005  # s, force-estimation phase, 0 < T0 < T
+    K0: StrictPos = 1e5  # N s/m, phase-1 damping / estimator gain (eq. 1)
+    K1: StrictPos = 200.0  # N/m, phase-2 PD stiffness (eq. 2)
+    K2: StrictPos = 1.0  # N s/m, phase-2 PD damping (eq. 2)
+    mass_range: tuple[StrictPos, StrictPos] = (0.1, 10.0)  # kg, [M_min, M_max] (sect. 3.1)
+    velocity_estimator: VelocityEstimator = VelocityEstimator()
+
+    @model_validator(mode="after")
+    def _timing(self) -> Control:
+        if not self.T0 < self.T:
+            raise ValueError(f"control.T0: {self.T0} s must be shorter than control.T ({self.T} s)")
+        lo, hi = self.mass_range
+        if hi < lo:
+            raise ValueError(f"control.mass_range: [{lo}, {hi}] must be increasing")
+        for key in ("T", "T0"):
+            val = getattr(self, key)
+            if not _whole(val / self.period):
+                raise ValueError(
+                    f"control.{key}: {val} s is not a whole multiple of control.period "
+                    f"({self.period} s)"
+                )
+        n0 = round(self.T0 / self.period)
+        if n0 < self.velocity_estimator.window:
+            raise ValueError(
+                f"control.T0: {n0} control samples cannot hold the velocity estimator's window "
+                f"({self.velocity_estimator.window} samples) plus one"
+            )
+        if round((self.T - self.T0) / self.period) < 1:
+            raise ValueError("control.T: phase 2 needs at least one control sample")
+        return self
+
+
+class PlantSpec(_Strict):
+    """The engine's robots; the controller never reads these values."""
+
+    mass: StrictPos = 1.0  # kg, true slave inertia m (cart + load), unknown to the controller
+    master_mass: StrictPos | None = None  # kg; None = same as mass (identical robots, sect. 2)
+
+
+class Disturbance(_Strict):
+    """External force on the slave along +x: ``F_E = offset + amplitude sin(2 pi f t + phase)``."""
+
+    amplitude: float = 0.5  # N
+    freq_hz: Pos = 1.0  # Hz
+    phase: float = 0.0  # rad
+    offset: float = 0.0  # N
+
+
+class Environment(_Strict):
+    disturbance: Disturbance = Disturbance()
+
+
+class Human(_Strict):
+    """The operator of eq. 47: ``H(s) = K_d (T_d s + 1) / (T_pls s + 1)`` on ``x_d(t) - x_M``.
+
+    Output saturated at ``+-saturation``. ``target`` rows are waypoints ``[t, x_d]`` joined
+    by cosine ramps (constant before the first and after the last, as in
+    :class:`teleop_mj.config.Profile`); one row ``[0, 0.25]`` is a step to 0.25 m at t = 0.
+    """
+
+    K_d: StrictPos = 500.0  # N/m
+    T_d: Pos = 1.0  # s
+    T_pls: StrictPos = 0.1  # s
+    saturation: StrictPos = 100.0  # N
+    target: list[tuple[float, float]] = [(0.0, 0.25)]  # [t (s), x_d (m)]
+
+    @model_validator(mode="after")
+    def _waypoints(self) -> Human:
+        if not self.target:
+            raise ValueError("operator.target: needs at least one waypoint [t, x_d]")
+        for i in range(1, len(self.target)):
+            if self.target[i][0] <= self.target[i - 1][0]:
+                raise ValueError(f"operator.target[{i}]: times must increase")
+        return self
+
+
+class LichiardopolScenario(_Strict):
+    name: str
+    description: str = ""
+    scheme: Literal["lichiardopol"]
+    duration: StrictPos = 20.0  # s
+    seed: int = 0  # nothing is random; kept for the trace metadata
+    scene: str = "scene_lichiardopol.xml"  # in models/
+    physics: Physics = Physics()
+    control: Control = Control()
+    plant: PlantSpec = PlantSpec()
+    operator: Human = Human()
+    environment: Environment = Environment()
+    divergence_limit: StrictPos = 10.0  # m, |cart position| above which the run is stopped
+
+    @model_validator(mode="after")
+    def _consistency(self) -> LichiardopolScenario:
+        dt = self.physics.timestep
+        if not _whole(self.control.period / dt):
+            raise ValueError(
+                f"control.period: {self.control.period} s is not a whole multiple of "
+                f"physics.timestep ({dt} s)"
+            )
+        lo, hi = self.control.mass_range
+        for key, m in (("plant.mass", self.plant.mass), ("plant.master_mass", self.master_mass)):
+            if m < CART_MASS_KG:
+                raise ValueError(f"{key}: {m} kg is below the bare cart's {CART_MASS_KG} kg")
+        if not lo <= self.plant.mass <= hi:
+            raise ValueError(
+                f"plant.mass: {self.plant.mass} kg lies outside control.mass_range [{lo}, {hi}] "
+                "(the range the controller is designed for)"
+            )
+        if not (MODELS_DIR / self.scene).is_file():
+            raise ValueError(f"scene: model file not found: {MODELS_DIR / self.scene}")
+        if self.duration < self.control.period:
+            raise ValueError(f"duration: {self.duration} s is shorter than one control period")
+        return self
+
+    @property
+    def master_mass(self) -> float:
+        """True master inertia (kg): ``plant.master_mass``, or the slave's (identical robots)."""
+        return self.plant.mass if self.plant.master_mass is None else self.plant.master_mass
+
+    @property
+    def stroke(self) -> float:
+        """Largest distance (m) of the operator's target from the start position 0."""
+        return max(abs(x) for _, x in self.operator.target)
+
+
+def _format_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    msg = str(first["msg"])
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    if first["type"] != "value_error" and "input" in first:
+        return f"{loc}: {msg} (got {first['input']!r})" if loc else msg
+    return f"{loc}: {msg}" if loc and not msg.startswith(loc) else msg
+
+
+def load_lichiardopol(path: str | Path, overrides: list[str] | None = None) -> LichiardopolScenario:
+    """Read, override and validate a scenario; raise :class:`ScenarioError` (one line)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from exc
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: a scenario is a mapping of keys")
+    raw = apply_overrides(raw, overrides or [])
+    return validate_lichiardopol(raw)
+
+
+def validate_lichiardopol(raw: dict[str, Any]) -> LichiardopolScenario:
+    """Validate a raw mapping; raise :class:`ScenarioError` naming the first bad field."""
+    try:
+        return LichiardopolScenario.model_validate(raw)
+    except ValidationError as exc:
+        raise ScenarioError(_format_error(exc)) from None
+
+
+def dump_lichiardopol(sc: LichiardopolScenario) -> str:
+    """The resolved scenario as YAML (every default written out)."""
+    return yaml.safe_dump(sc.model_dump(mode="json"), sort_keys=False)
