@@ -37,15 +37,16 @@
           solimp="0.001 0.001 0.001 0.5 2" solref="-2000 -20"/>
   </contact>
   <actuator>
-    <general name="human_x" site="master/ee" refsite="master_base" gear="1 0 0 0 0 0"/>
-    <general name="human_y" site="master/ee" refsite="master_base" gear="0 1 0 0 0 0"/>
+    <general name="human_0" site="master/ee" refsite="master_base" gear="1 0 0 0 0 0"/>
+    <general name="human_1" site="master/ee" refsite="master_base" gear="0 1 0 0 0 0"/>
   </actuator>
   <sensor>
     <clock name="time"/>
-    <framepos name="master_tip_pos" objtype="site" objname="master/ee" reftype="site" refname="master_base"/>
-    <framelinvel name="master_tip_vel" objtype="site" objname="master/ee" reftype="site" refname="master_base"/>
-    <framepos name="slave_tip_pos" objtype="site" objname="slave/ee" reftype="site" refname="slave_base"/>
-    <framelinvel name="slave_tip_vel" objtype="site" objname="slave/ee" reftype="site" refname="slave_base"/>
+    <framepos name="master_x" objtype="site" objname="master/ee" reftype="site" refname="master_base"/>
+    <framelinvel name="master_v" objtype="site" objname="master/ee" reftype="site" refname="master_base"/>
+    <framepos name="slave_x" objtype="site" objname="slave/ee" reftype="site" refname="slave_base"/>
+    <framelinvel name="slave_v" objtype="site" objname="slave/ee" reftype="site" refname="slave_base"/>
+    <framepos name="slave_tip" objtype="site" objname="slave/ee" reftype="site" refname="slave_base"/>
     <contact name="wall_contact" geom1="slave/tip" geom2="wall" data="found force normal" num="1"/>
   </sensor>
 </mujoco>

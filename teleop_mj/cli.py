@@ -49,7 +49,7 @@ def _summary(metrics: dict[str, Any], wall: float, result: Any) -> str:
             f"  f_human {ax}: rms err = {v['rms_N']:.4g} N ({rel} of max {v['max_N']:.3g} N)"
         )
     for ax, v in metrics["f_env"].items():
-        if ax == "settled_samples":
+        if ax in ("settled_samples", "free_motion_estimate_rms_N", "settled_true_rms_N"):
             continue
         if v is None:
             lines.append(f"  f_env {ax}: no settled contact force")
@@ -65,6 +65,22 @@ def _summary(metrics: dict[str, Any], wall: float, result: Any) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     import numpy as np
+
+    from teleop_mj.schemes import scheme_of
+
+    if scheme_of(args.scenario, args.set) == "lichiardopol":
+        from teleop_mj.schemes.lichiardopol import run_scenario
+
+        return run_scenario(
+            args.scenario,
+            args.set,
+            args.out,
+            args.quiet,
+            chunk_ticks=args.chunk,
+            rerun=args.rerun,
+            spawn=args.spawn,
+            connect=args.connect,
+        )
 
     from teleop_mj import loop
     from teleop_mj.metrics import compute_metrics
@@ -159,10 +175,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from teleop_mj.analysis.report import analyze_scenario
+    from teleop_mj.schemes import scheme_of
 
-    sc = load_scenario(args.scenario, args.set)
-    rep = analyze_scenario(sc, engine=args.engine)
+    if scheme_of(args.scenario, args.set) == "lichiardopol":
+        from teleop_mj.schemes.lichiardopol import analysis_report, load_lichiardopol
+
+        if args.engine:
+            raise ScenarioError("--engine: no engine margin search for scheme lichiardopol")
+        rep = analysis_report(load_lichiardopol(args.scenario, args.set))
+    else:
+        from teleop_mj.analysis.report import analyze_scenario
+
+        rep = analyze_scenario(load_scenario(args.scenario, args.set), engine=args.engine)
     if args.json:
         print(json.dumps(rep))
     else:

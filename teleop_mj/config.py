@@ -97,13 +97,27 @@ class Wall(_Strict):
     """Spring-damper wall of eq. 22 in front of the slave: F_e = K_e p + B_e v (p >= 0)."""
 
     enabled: bool = True
-    x: float = 0.3  # task-space x of the tip centre at first touch (m, slave task frame)
+    x: float = 0.3  # task x of the tip centre at first touch (m; one joint: contact angle, rad)
     K_e: StrictPos = 2000.0  # N/m
     B_e: Pos = 20.0  # N s/m
 
 
+class Spring(_Strict):
+    """Bilateral spring-damper on the slave tip, F_e = K_e (X - x) + B_e X' on every axis.
+
+    Realised in the engine by tendons (teleop_mj/plant.py); contact is never lost, which
+    is what a delay-margin experiment needs while an oscillation grows.
+    """
+
+    enabled: bool = False
+    x: list[float] = [0.0, 0.0]  # rest position in task coordinates (m, or rad for one joint)
+    K_e: StrictPos = 1000.0  # N/m
+    B_e: Pos = 5.0  # N s/m
+
+
 class Environment(_Strict):
     wall: Wall = Wall()
+    spring: Spring = Spring()
 
 
 class Sine(_Strict):
@@ -193,6 +207,8 @@ class Scenario(_Strict):
                         raise ValueError(
                             f"{site_name}.{grp}.{key}: needs {n} values (one per axis)"
                         )
+        if self.environment.spring.enabled and len(self.environment.spring.x) != n:
+            raise ValueError(f"environment.spring.x: needs {n} values (one per axis)")
         if self.operator.kind == "impedance":
             for key in ("K", "B"):
                 if len(getattr(self.operator, key)) != n:

@@ -122,22 +122,111 @@ def _finite_rows(vec, rows) -> bool:
     return True
 
 
+@njit(cache=True)
+def env_force(sens, idx, envp, out) -> bool:
+    """True environment force (the slave on the environment, paper's sign) into ``out``.
+
+    Wall: the contact sensor's normal force times the normal (tip -> wall), N; for a
+    one-joint robot the generalised force (r x F)_z about the joint, N m. Spring: the
+    tendons' force K_e (L - L0) + B_e L' along each axis (always "in contact").
+    Returns whether the slave touches the environment.
+    """
+    n = out.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    kind = idx[P.IDX_ENV]
+    if kind == P.ENV_NONE:
+        return False
+    fx = 0.0
+    fy = 0.0
+    touching = False
+    if kind == P.ENV_WALL:
+        c = idx[P.IDX_S_CONTACT]
+        if sens[c] > 0.0:
+            touching = True
+            fx = sens[c + 1] * sens[c + 4]
+            fy = sens[c + 1] * sens[c + 5]
+    else:
+        touching = True
+        for a in range(n):
+            length = sens[idx[P.IDX_S_SPRING] + 2 * a] if n == 2 else sens[idx[P.IDX_S_SPRING]]
+            rate = (
+                sens[idx[P.IDX_S_SPRING] + 2 * a + 1] if n == 2 else sens[idx[P.IDX_S_SPRING] + 1]
+            )
+            f = envp[0] * (length - envp[2]) + envp[1] * rate
+            fx += f * envp[3 + 2 * a]
+            fy += f * envp[4 + 2 * a]
+    if idx[P.IDX_ARM] == P.ARM_PLANAR2:
+        out[0] = fx
+        out[1] = fy
+    else:
+        tip = idx[P.IDX_S_TIP]
+        out[0] = sens[tip] * fy - sens[tip + 1] * fx
+    return touching
+
+
 @njit(cache=True, nogil=True)
 def run_ticks(
-    k0, k1, r, mp, dp, qpos, ctrl, sens, idx, origin,
-    dyn_m, vm, mm, pm, scm, zcm, zsm,
-    dyn_s, vs, ms, ps, scs, zcs, zss, ccs, css,
-    ring_ms, init_ms, pk_ms, ring_sm, init_sm, pk_sm, ring_dd, init_dd, pk_dd,
-    op_par, op_wp, op_sines, work, tr, col, limit, status,
+    k0,
+    k1,
+    r,
+    mp,
+    dp,
+    qpos,
+    ctrl,
+    sens,
+    idx,
+    origin,
+    dyn_m,
+    vm,
+    mm,
+    pm,
+    scm,
+    zcm,
+    zsm,
+    dyn_s,
+    vs,
+    ms,
+    ps,
+    scs,
+    zcs,
+    zss,
+    ccs,
+    css,
+    ring_ms,
+    init_ms,
+    pk_ms,
+    ring_sm,
+    init_sm,
+    pk_sm,
+    ring_dd,
+    init_dd,
+    pk_dd,
+    op_par,
+    op_wp,
+    op_sines,
+    envp,
+    work,
+    tr,
+    col,
+    limit,
+    status,
 ):
     """Advance control ticks k0 .. k1-1; return the first tick not completed.
 
     ``work`` rows: 0 true master x, 1 true master v, 2 operator value, 3 its derivative,
-    4 operator force, 5 q_m, 6 q_s, 7 last sim time.
+    4 operator force, 5 q_m, 6 q_s, 7 last sim time, 8 true environment force.
     """
     n = vm.shape[1]
-    xm_true, vm_true, op_val, op_dval, fh = work[0], work[1], work[2], work[3], work[4]
+    xm_true, vm_true, op_val, op_dval, fh = (
+        work[0, :n],
+        work[1, :n],
+        work[2, :n],
+        work[3, :n],
+        work[4, :n],
+    )
     q_m, q_s = work[5, :n], work[6, :n]
+    fe_true = work[8, :n]
     checks = np.array([C.X1HAT, C.X2HAT, C.FHAT, C.TAU])
     for k in range(k0, k1):
         for sub in range(r):
@@ -190,8 +279,7 @@ def run_ticks(
             if sub == 0:
                 row = tr[k]
                 row[col[0]] = t
-                cf = idx[P.IDX_S_CONTACT]
-                found = sens[cf] > 0.0
+                found = env_force(sens, idx, envp, fe_true)
                 row[col[13]] = 1.0 if found else 0.0
                 for i in range(n):
                     row[col[1] + i] = xm_true[i]
@@ -204,8 +292,7 @@ def run_ticks(
                     row[col[8] + i] = vs[C.X2HAT, i]
                     row[col[9] + i] = fh[i]
                     row[col[10] + i] = vm[C.FHAT, i]
-                    # contact force on the wall = normal force * normal (tip -> wall)
-                    row[col[11] + i] = sens[cf + 1] * sens[cf + 4 + i] if found else 0.0
+                    row[col[11] + i] = fe_true[i]
                     row[col[12] + i] = vs[C.FHAT, i]
                     row[col[14] + i] = vm[C.TAU, i]
                     row[col[15] + i] = vs[C.TAU, i]
@@ -262,6 +349,7 @@ class Setup:
     col_start: np.ndarray
     origin: np.ndarray
     status: np.ndarray
+    envp: np.ndarray
     warnings: list[str] = field(default_factory=list)
     next_tick: int = 0
 
@@ -351,12 +439,26 @@ def build(sc: Scenario) -> Setup:
     ncols = max(s.stop for s in cols.values())
     trace = np.zeros((ticks, ncols))
     col_start = np.array([cols[name].start for name, _ in TRACE_FIELDS], dtype=np.int64)
-    work = np.zeros((8, max(n, 2)))
+    work = np.zeros((9, max(n, 2)))
     work[7, 0] = -math.inf
     origin = np.vstack([plant.task_origin_master, plant.task_origin_slave])
     return Setup(
-        sc, plant, master, slave, ticks, r, (d1, d2), lines, op, work, trace, cols,
-        col_start, origin, np.zeros(2),
+        sc,
+        plant,
+        master,
+        slave,
+        ticks,
+        r,
+        (d1, d2),
+        lines,
+        op,
+        work,
+        trace,
+        cols,
+        col_start,
+        origin,
+        np.zeros(2),
+        plant.env_params(sc),
     )
 
 
@@ -366,14 +468,50 @@ def advance(setup: Setup, k1: int) -> int:
     mp, dp = pl.pointers
     m, s, L = setup.master, setup.slave, setup.lines
     k = run_ticks(
-        setup.next_tick, k1, setup.steps_per_tick, mp, dp,
-        pl.data.qpos, pl.data.ctrl, pl.data.sensordata, pl.idx, setup.origin,
-        m.model.dyn, m.vec, m.mat, m.par, m.sc, m.zcoef, m.zstate,
-        s.model.dyn, s.vec, s.mat, s.par, s.sc, s.zcoef, s.zstate, s.ccoef, s.cstate,
-        L["ring_ms"], L["init_ms"], L["pk_ms"], L["ring_sm"], L["init_sm"], L["pk_sm"],
-        L["ring_dd"], L["init_dd"], L["pk_dd"],
-        setup.op[0], setup.op[1], setup.op[2], setup.work, setup.trace, setup.col_start,
-        setup.scenario.divergence_limit, setup.status,
+        setup.next_tick,
+        k1,
+        setup.steps_per_tick,
+        mp,
+        dp,
+        pl.data.qpos,
+        pl.data.ctrl,
+        pl.data.sensordata,
+        pl.idx,
+        setup.origin,
+        m.model.dyn,
+        m.vec,
+        m.mat,
+        m.par,
+        m.sc,
+        m.zcoef,
+        m.zstate,
+        s.model.dyn,
+        s.vec,
+        s.mat,
+        s.par,
+        s.sc,
+        s.zcoef,
+        s.zstate,
+        s.ccoef,
+        s.cstate,
+        L["ring_ms"],
+        L["init_ms"],
+        L["pk_ms"],
+        L["ring_sm"],
+        L["init_sm"],
+        L["pk_sm"],
+        L["ring_dd"],
+        L["init_dd"],
+        L["pk_dd"],
+        setup.op[0],
+        setup.op[1],
+        setup.op[2],
+        setup.envp,
+        setup.work,
+        setup.trace,
+        setup.col_start,
+        setup.scenario.divergence_limit,
+        setup.status,
     )
     setup.next_tick = k
     return k

@@ -7,7 +7,9 @@
   reaching time plus filter start-up), relative to ``max |f_human|`` there;
 * environment force: RMS of ``f_env_hat - f_env`` over samples where contact has lasted
   at least ``contact_settle`` (0.2 s: the impact transient and filter lag are excluded),
-  relative to ``max |f_env|`` over the whole run; axes carrying no force report null;
+  relative to ``max |f_env|`` over the whole run (and the true force's RMS over those
+  samples); axes carrying no force report null; the estimate's RMS in free motion (at
+  least ``contact_settle`` after the last contact);
 * velocity estimation RMS per site and axis; contact time and number of transitions.
 """
 
@@ -86,6 +88,25 @@ def compute_metrics(
         else:
             fe[ax] = None
     out["f_env"] = fe
+
+    # the estimate away from any contact (the paper's "nonzero estimate in free motion"):
+    # RMS of f_env_hat over samples at least contact_settle after the last contact
+    free = ~trace["in_contact"].astype(bool)
+    if t.size:
+        last = -np.inf
+        away = np.zeros(t.size, dtype=bool)
+        for k in range(t.size):
+            if not free[k]:
+                last = t[k]
+            away[k] = free[k] and t[k] - last >= contact_settle and t[k] >= t_settle
+        fe["free_motion_estimate_rms_N"] = {
+            ax: _rms(trace["f_env_hat"][away, i]) if away.any() else None
+            for i, ax in enumerate(axes)
+        }
+        settled_rms = {
+            ax: _rms(trace["f_env"][cmask, i]) if cmask.any() else None for i, ax in enumerate(axes)
+        }
+        fe["settled_true_rms_N"] = settled_rms
 
     vel: dict[str, Any] = {}
     for site in ("master", "slave"):

@@ -268,7 +268,7 @@ class ReferenceLoop:
         self.act = {
             arm: [m.actuator(f"{arm}/j{j}").id for j in (1, 2)] for arm in ("master", "slave")
         }
-        self.act_h = [m.actuator("human_x").id, m.actuator("human_y").id]
+        self.act_h = [m.actuator("human_0").id, m.actuator("human_1").id]
         self.site_tip = {arm: m.site(f"{arm}/ee").id for arm in ("master", "slave")}
         self.site_base = {arm: m.site(f"{arm}_base").id for arm in ("master", "slave")}
         self.geom_tip = m.geom("slave/tip").id
