@@ -36,17 +36,19 @@ def gain_warnings(sc: Scenario) -> list[str]:
 
 
 def _summary(metrics: dict[str, Any], wall: float, result: Any) -> str:
+    pu = result.meta.get("position_unit", "m")
+    fu = result.meta.get("force_unit", "N")
     lines = [
         f"ran {result.ticks_done}/{result.ticks_planned} ticks "
         f"({metrics['sim_time_s']:.3f} s sim) in {wall:.2f} s wall"
     ]
     for ax, v in metrics["tracking"].items():
         rel = "n/a" if v["rel"] is None else f"{100 * v['rel']:.2f} %"
-        lines.append(f"  tracking {ax}: rms(x_s - x_m^d1) = {v['rms_m']:.4g} m ({rel} of range)")
+        lines.append(f"  tracking {ax}: rms(x_s - x_m^d1) = {v['rms_m']:.4g} {pu} ({rel} of range)")
     for ax, v in metrics["f_human"].items():
         rel = "n/a" if v["rel"] is None else f"{100 * v['rel']:.2f} %"
         lines.append(
-            f"  f_human {ax}: rms err = {v['rms_N']:.4g} N ({rel} of max {v['max_N']:.3g} N)"
+            f"  f_human {ax}: rms err = {v['rms_N']:.4g} {fu} ({rel} of max {v['max_N']:.3g} {fu})"
         )
     for ax, v in metrics["f_env"].items():
         if ax in ("settled_samples", "free_motion_estimate_rms_N", "settled_true_rms_N"):
@@ -55,8 +57,8 @@ def _summary(metrics: dict[str, Any], wall: float, result: Any) -> str:
             lines.append(f"  f_env {ax}: no settled contact force")
         else:
             lines.append(
-                f"  f_env {ax}: rms err = {v['rms_N']:.4g} N ({100 * v['rel']:.2f} % of max "
-                f"{v['max_N']:.3g} N)"
+                f"  f_env {ax}: rms err = {v['rms_N']:.4g} {fu} ({100 * v['rel']:.2f} % of max "
+                f"{v['max_N']:.3g} {fu})"
             )
     c = metrics["contact"]
     lines.append(f"  contact: {c['time_s']:.3f} s, {c['transitions']} transitions")
