@@ -60,3 +60,38 @@ def test_no_contact_without_wall() -> None:
     plant = Plant.from_scenario(sc)
     assert plant.model.npair == 0
     assert plant.meta["wall"] is None
+
+
+def test_one_joint_contact_torque_is_jacobian_transpose() -> None:
+    """For the one-joint robot f_env is the wall force's torque about the joint, J^T F."""
+    from teleop_mj import loop
+    from teleop_mj.plant import ENV_WALL, IDX_ENV, IDX_QPOS_S
+
+    sc = load_scenario(PROJECT_ROOT / "scenarios/daly2013_exp1.yaml")
+    plant = Plant.from_scenario(sc)
+    assert plant.idx[IDX_ENV] == ENV_WALL
+    m, d = plant.model, plant.data
+    qa = plant.idx[IDX_QPOS_S]
+    site = m.site("slave/ee").id
+    for q in (-0.2705, -0.272, -0.28):
+        d.qpos[qa] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        assert d.ncon == 1
+        f6 = np.zeros(6)
+        mujoco.mj_contactForce(m, d, 0, f6)
+        # force on geom2 (the wall) in world coordinates
+        f_world = d.contact[0].frame.reshape(3, 3).T @ f6[:3]
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jac, None, site)
+        expected = float(jac[:, plant.idx[IDX_QPOS_S]] @ f_world)
+        out = np.zeros(1)
+        assert loop.env_force(d.sensordata, plant.idx, np.zeros(7), out)
+        # 1e-9: the same force and lever (the contact point lies on the tip-sphere normal
+        # through the site, so the torque is the same about the joint)
+        assert out[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        # the wall pushes back against a deeper angle: the slave's torque on it is negative
+        assert out[0] < 0
+        # and it is a spring: K_e p with p the penetration at the 0.3 m tip
+        p = -float(d.contact.dist[0])
+        assert abs(expected) == pytest.approx(sc.environment.wall.K_e * p * 0.3, rel=2e-2)
