@@ -5,17 +5,21 @@ the plant model the loop's :class:`~teleop_mj.loop.Setup` compiles:
 
 * **bare**: N calls of MuJoCo's ``mj_step`` from a compiled (numba) loop through the same
   C entry points the loop uses (``teleop_mj.plant.mj_step_c``), so both sides pay the
-  same calling overhead; the same N steps from a Python ``mujoco.mj_step`` loop are
-  reported for reference (``bare_python_us_per_step``);
+  same calling overhead, on a separate ``MjData`` of that model (arms at rest from the
+  initial state, zero input); also reported: the same steps as ``mj_step1`` +
+  ``mj_step2`` (``bare_split_us_per_step``, the split the loop calls) and from a Python
+  ``mujoco.mj_step`` loop (``bare_python_us_per_step``);
 * **loop**: :func:`teleop_mj.loop.advance` over N physics steps, i.e. N / r control
   ticks with r = ``control.period / physics.timestep`` physics steps per tick; the
   controllers and observers run once per tick, so with r > 1 their cost is spread over
   r steps and ``loop_us_per_step`` falls toward the bare figure.
 
-Each side is warmed up first (JIT compile, then a few thousand steps) and timed
-``repeats`` times, each repeat on a fresh :func:`teleop_mj.loop.build` of the scenario
-(whose duration is overridden to hold warm-up + N steps); the median is reported and the
-raw per-repeat times are kept. ``ratio`` = loop / bare, per physics step.
+Both sides are compiled once, then each of ``repeats`` repeats builds the scenario afresh
+(:func:`teleop_mj.loop.build`, duration overridden to hold warm-up + N steps), warms up
+(a few thousand steps) and times bare, then loop, on that build; the medians are
+reported and the raw per-repeat times kept. ``ratio`` = loop / bare, per physics step.
+In the contact scenario the slave reaches the wall after about 1.4 s, so runs of up to
+140000 steps time free motion on both sides.
 """
 
 from __future__ import annotations
@@ -101,9 +105,8 @@ def _time_bare(setup: loop.Setup, steps: int) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
-def _time_loop(sc: Scenario, r: int, ticks: int) -> float:
-    """Seconds for ``ticks`` control ticks of a freshly built loop, after its warm-up."""
-    setup = loop.build(sc)
+def _time_loop(setup: loop.Setup, r: int, ticks: int) -> float:
+    """Seconds for ``ticks`` control ticks of a freshly built setup, after its warm-up."""
     warm_ticks = max(1, math.ceil(WARMUP_STEPS / r))
     loop.advance(setup, warm_ticks)
     t0 = time.perf_counter()
@@ -112,7 +115,8 @@ def _time_loop(sc: Scenario, r: int, ticks: int) -> float:
     if k != warm_ticks + ticks or int(setup.status[0]) != loop.ST_OK:
         code = int(setup.status[0])
         raise RuntimeError(
-            f"bench: {sc.name} stopped at tick {k}: {loop.STATUS_TEXT.get(code, 'trace full')}"
+            f"bench: {setup.scenario.name} stopped at tick {k}: "
+            f"{loop.STATUS_TEXT.get(code, 'trace full')}"
         )
     return dt
 
@@ -134,20 +138,21 @@ def bench(
     sc, r, ticks = _scenario(path, list(overrides or []), steps)
     n_steps = ticks * r  # whole ticks: the loop may run a few more steps than asked
 
-    # JIT compile (or load from cache) both sides once
-    setup = loop.build(sc)
-    loop.advance(setup, 1)
-    data = _fresh_data(setup)  # keep a reference: the compiled side holds raw addresses
-    bare_steps(setup.plant.model._address, data._address, 1)
-    bare_split_steps(setup.plant.model._address, data._address, 1)
+    # JIT compile (or load from cache) both sides once, on a throwaway setup
+    warm = loop.build(sc)
+    loop.advance(warm, 1)
+    data = _fresh_data(warm)  # keep a reference: the compiled side holds raw addresses
+    bare_steps(warm.plant.model._address, data._address, 1)
+    bare_split_steps(warm.plant.model._address, data._address, 1)
 
     bare_s, split_s, py_s, loop_s = [], [], [], []
     for _ in range(repeats):
+        setup = loop.build(sc)  # bare steps on its compiled model, then the loop on it
         b, s, p = _time_bare(setup, n_steps)
         bare_s.append(b)
         split_s.append(s)
         py_s.append(p)
-        loop_s.append(_time_loop(sc, r, ticks))
+        loop_s.append(_time_loop(setup, r, ticks))
 
     def per_step(times: list[float]) -> float:
         return 1e6 * statistics.median(times) / n_steps

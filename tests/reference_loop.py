@@ -255,6 +255,8 @@ class ReferenceLoop:
 
     def __init__(self, setup: Setup) -> None:
         sc = setup.scenario
+        if sc.n != 2 or sc.environment.spring.enabled:
+            raise NotImplementedError("reference twin: planar two-link arms, wall or free space")
         self.sc = sc
         self.m, self.d = setup.plant.model, setup.plant.data
         m = self.m

@@ -9,10 +9,11 @@ Pinocchio's SE3 products and matrix inverses and the loop's closed form agree to
 ulps (~1e-16 m on X1 = fk(q), ~1e-16 relative on Mbar, hbar); the loop then amplifies
 that rounding by three gains, which the twin runs keep small (CONDITIONED below):
 
-* alpha / phi, the observer's injection gain inside its boundary layer: the force
-  estimates move by about Mbar alpha / phi * 1e-16 m. With the paper's gains
-  (alpha / phi ~ 7e8 s^-2) that alone is ~1e-10 N per tick, and explicit Euler of the
-  undamped error dynamics inside the layer grows it by ~3 % a tick; here alpha / phi =
+* alpha / phi, the observer's injection gain inside its boundary layer: z2 moves by
+  alpha / phi * 1e-16 m. With the paper's gains (alpha / phi ~ 7e8 s^-2) that is ~1e-10 N
+  per tick on the filtered force estimates, and explicit Euler of the error dynamics
+  inside the layer (undamped there: z1 ~ |e|^1.5) grows any difference by
+  sqrt(1 + h^2 alpha / phi) = 1.033 a tick (measured: 1.031); here alpha / phi =
   2000 s^-2 at both sites (layers of 0.1 m and 0.03 m).
 * k_g / phi_s on the sliding variable: with the paper's pure sign(s) the slave command
   jumps by 2 k_g Mbar (~1e3 N m) whenever rounding flips the sign of s, and s does
