@@ -569,5 +569,9 @@ def unpack_trace(setup: Setup, ticks: int) -> dict[str, np.ndarray]:
 
 
 def save_trace(path, trace: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
-    """Write trace.npz (arrays + a JSON ``meta`` string)."""
-    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **trace)
+    """Write trace.npz (arrays + a JSON ``meta`` string), uncompressed.
+
+    Compression costs more than the run itself on paper-length traces (8.6 s against the
+    loop's 4.8 s for 6e5 ticks); the uncompressed write takes well under a second.
+    """
+    np.savez(path, meta=np.array(json.dumps(meta)), **trace)
