@@ -47,6 +47,7 @@ slave:
     f_plus: [30.0, 30.0]
     p: 0.05
   k_g: 750.0
+  sliding_boundary_layer: 0.01  # m/s: > k_g h, so sgn(s) does not flip every step
 environment:
   wall: {enabled: true, x: 0.3, K_e: 2000.0, B_e: 20.0}
 operator:

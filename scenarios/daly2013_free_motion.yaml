@@ -30,6 +30,7 @@ slave:
     f_plus: [30.0, 30.0]
     p: 0.05
   k_g: 750.0
+  sliding_boundary_layer: 0.01  # m/s: > k_g h, so sgn(s) does not flip every step
 environment:
   wall: {enabled: false}
 operator:

@@ -47,7 +47,7 @@ from teleop_mj.dynamics import (
     task_terms,
 )
 from teleop_mj.filters import lowpass_step
-from teleop_mj.observer import equivalent_injection, injections, model_acceleration, switch
+from teleop_mj.observer import equivalent_injection, injections, switch
 
 # --- rows of a site's vector bank (each row: n task-space values) -----------------------
 X1 = 0  # measured task position fk(q) (m)
@@ -122,9 +122,17 @@ def observe(dyn, q, vec, mat, par, sc, zcoef, zstate) -> None:
 
 @njit(cache=True)
 def observer_advance(dyn, q, vec, mat, sc) -> None:
-    """Explicit-Euler step of the observer (eqs. 5-6) with the applied command FCMD."""
-    model_acceleration(dyn, q, vec[X2HAT], vec[FCMD], mat[MJ], mat[MM], vec[QD], vec[TMP],
-                       vec[TMP2], vec[ACC])
+    """Explicit-Euler step of the observer (eqs. 5-6) with the applied command FCMD.
+
+    The model term Mbar^-1 (-hbar + F) uses the Mbar and hbar that :func:`observe`
+    evaluated at this tick's (q, X2hat) (the same point; tests check it against
+    :func:`teleop_mj.observer.model_acceleration`).
+    """
+    n = q.shape[0]
+    tmp = vec[TMP]
+    for i in range(n):
+        tmp[i] = vec[FCMD, i] - vec[HBAR, i]
+    solve_small(mat[MMBAR], tmp, vec[ACC])
     h = sc[S_H]
     x1h, x2h, z1, z2, acc = vec[X1HAT], vec[X2HAT], vec[Z1], vec[Z2], vec[ACC]
     for i in range(x1h.shape[0]):

@@ -15,7 +15,10 @@ base frame), and the site's own commanded task force F (N). Per task axis i:
 The model is evaluated at the measured position and the estimated velocity (SPEC.md:
 equal to eq. 6 once X1hat = X1, which the observer reaches in finite time).
 ``sgn`` is the sign function, or the saturation ``sat(e / phi)`` when a boundary layer
-``phi > 0`` (m) is set (the paper's practical form, section VI).
+``phi > 0`` (m) is set (the paper's practical form, section VI); inside the layer
+``|e|^(1/2)`` is replaced by ``phi^(1/2)``, so both injections are linear there
+(gains ``lambda / sqrt(phi)`` and ``alpha / phi``; the discrete observer needs
+``h lambda / sqrt(phi) < 2``) and continuous at ``|e| = phi``.
 
 Discretisation at the control period h: the injections are evaluated from the current
 error, the controller computes its command F_k, then the estimate advances by explicit
@@ -81,7 +84,10 @@ def injections(
     for i in range(x1.shape[0]):
         e = x1[i] - x1_hat[i]
         sw = switch(e, phi)
-        z1[i] = lam[i] * math.sqrt(abs(e)) * sw
+        # inside a boundary layer |e|^(1/2) is held at phi^(1/2): z1 is then linear in e
+        # (gain lambda / sqrt(phi)) instead of ~|e|^(3/2), whose zero slope at e = 0 leaves
+        # the discrete error dynamics undamped (explicit Euler then amplifies rounding)
+        z1[i] = lam[i] * math.sqrt(max(abs(e), phi)) * sw
         z2[i] = alpha[i] * sw
 
 

@@ -44,7 +44,7 @@ IDX_S_TIP = 20  # slave tip position in its base frame (lever arm of the contact
 IDX_ENV = 21  # environment kind (ENV_*)
 IDX_ARM = 22  # arm kind (ARM_*)
 IDX_S_SPRING = 23  # 2 slots: sensordata of tendonpos, then tendonvel, per task axis (spring)
-IDX_SIZE = 24
+IDX_SIZE = 25
 
 ENV_NONE = 0
 ENV_WALL = 1
@@ -166,6 +166,9 @@ class Plant:
         if spring.enabled:
             idx[IDX_S_SPRING] = model.sensor_adr[model.sensor("spring_len").id]
             idx[IDX_S_SPRING + 1] = model.sensor_adr[model.sensor("spring_vel").id]
+            if n == 2:
+                # the loop reads axis a's length and rate at IDX_S_SPRING + 2a (+1)
+                assert model.sensor_adr[model.sensor("spring_len_1").id] == idx[IDX_S_SPRING] + 2
 
         plant = cls(model, data, idx, origin.copy(), origin.copy())
         plant.reset(q0)

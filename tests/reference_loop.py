@@ -97,7 +97,8 @@ class Observer:
         self.x1 = self.model.tip_position(q)
         e = self.x1 - self.x1_hat
         sw = switch(e, self.phi)
-        self.z1 = self.lam * np.sqrt(np.abs(e)) * sw  # eq. 7
+        # eq. 7; inside a boundary layer |e|^(1/2) is held at phi^(1/2) (linear injection)
+        self.z1 = self.lam * np.sqrt(np.maximum(np.abs(e), self.phi)) * sw
         self.z2 = self.alpha * sw  # eq. 8
         self.z2eq = self.filter.step(self.z2)
         self.J = self.model.jacobian(q)

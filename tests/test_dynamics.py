@@ -73,3 +73,23 @@ def test_perturbed_model_differs(model: D.ControllerModel) -> None:
     q = np.array([0.3, 1.2])
     np.testing.assert_allclose(heavy.mass_matrix(q), 1.5 * model.mass_matrix(q), rtol=1e-12)
     assert heavy.dyn[D.M1] == pytest.approx(1.5)
+
+
+def test_observer_model_term_two_ways(model: D.ControllerModel) -> None:
+    """Mbar^-1 (F - hbar) (as the loop advances the observer) = J M^-1 (J^T F - h) + Jdot qd."""
+    from teleop_mj.observer import model_acceleration
+
+    w = D.TaskWork(2)
+    rng = np.random.default_rng(3)
+    for q, qd in STATES:
+        if abs(np.sin(q[1])) < 0.2:
+            continue
+        x2 = model.jacobian(q) @ qd
+        f = rng.normal(size=2) * 10
+        hbar = np.zeros(2)
+        D.task_terms(model.dyn, q, x2, w.J, w.M, w.Mbar, hbar, w.qd, w.jdqd, w.tmp, w.tmp2)
+        via_task = np.linalg.solve(w.Mbar, f - hbar)
+        acc = np.zeros(2)
+        model_acceleration(model.dyn, q, x2, f, w.J, w.M, w.qd, w.tmp, w.tmp2, acc)
+        # 1e-9 relative: two algebraically equal paths through J^-1 (conditioning ~1/sin q2)
+        np.testing.assert_allclose(via_task, acc, rtol=1e-9, atol=1e-9)

@@ -11,10 +11,10 @@ that rounding by three gains, which the twin runs keep small (CONDITIONED below)
 
 * alpha / phi, the observer's injection gain inside its boundary layer: z2 moves by
   alpha / phi * 1e-16 m. With the paper's gains (alpha / phi ~ 7e8 s^-2) that is ~1e-10 N
-  per tick on the filtered force estimates, and explicit Euler of the error dynamics
-  inside the layer (undamped there: z1 ~ |e|^1.5) grows any difference by
-  sqrt(1 + h^2 alpha / phi) = 1.033 a tick (measured: 1.031); here alpha / phi =
-  2000 s^-2 at both sites (layers of 0.1 m and 0.03 m).
+  per tick on the filtered force estimates; here alpha / phi = 2000 s^-2 at both sites
+  (layers of 0.1 m and 0.03 m). (Before z1 was made linear inside the layer it went as
+  |e|^1.5 there, left the discrete error dynamics undamped and explicit Euler grew any
+  difference by sqrt(1 + h^2 alpha / phi) = 1.033 a tick with the paper's gains.)
 * k_g / phi_s on the sliding variable: with the paper's pure sign(s) the slave command
   jumps by 2 k_g Mbar (~1e3 N m) whenever rounding flips the sign of s, and s does
   change sign nearly every tick; here a 5 m/s layer (k_g / phi_s = 150 s^-1).
@@ -131,7 +131,12 @@ def test_injections_match_both_branches(phi: float) -> None:
     z1, z2 = np.zeros(e.size), np.zeros(e.size)
     O.injections(e, np.zeros(e.size), lam, alpha, phi, z1, z2)
     sw = switch(e, phi)
-    np.testing.assert_allclose(z1, lam * np.sqrt(np.abs(e)) * sw, rtol=1e-15, atol=0.0)
+    # inside the layer |e|^(1/2) is held at phi^(1/2): z1 linear in e, continuous at phi
+    expected_z1 = lam * np.sqrt(np.maximum(np.abs(e), phi)) * sw
+    np.testing.assert_allclose(z1, expected_z1, rtol=1e-15, atol=0.0)
+    if phi > 0:
+        inside = np.abs(e) < phi
+        np.testing.assert_allclose(z1[inside], lam[inside] / np.sqrt(phi) * e[inside], rtol=1e-12)
     np.testing.assert_allclose(z2, alpha * sw, rtol=1e-15, atol=0.0)
     for ei, si in zip(e, sw, strict=True):
         assert O.switch(ei, phi) == si
