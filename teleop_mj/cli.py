@@ -98,7 +98,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sink = None
     if args.rerun or args.spawn or args.connect is not None:
-        from teleop_mj.viz.rerun_log import RerunSink, open_stream
+        from teleop_mj.viz.rerun_log import RerunSink, lower_thread_priority, open_stream
 
         stream = open_stream(f"teleop_mj/{sc.name}", args.rerun, args.spawn, args.connect)
         sink = RerunSink(stream, setup.meta)
@@ -110,9 +110,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         for name, sl in setup.cols.items()
     }
 
-    # Recording runs on a worker thread while the compiled loop (which releases the GIL)
-    # computes the next chunk; rows [k0, k1) are final once their chunk has returned.
-    pool = ThreadPoolExecutor(max_workers=1) if sink is not None else None
+    # Recording runs on one low-priority worker thread (chunks in order) while the compiled
+    # loop (which releases the GIL) computes the next chunk; rows [k0, k1) are final once
+    # their chunk has returned. The loop never waits for the recording until the end.
+    pool = (
+        ThreadPoolExecutor(max_workers=1, initializer=lower_thread_priority)
+        if sink is not None
+        else None
+    )
     pending: list[Future[None]] = []
 
     def send_rows(k0: int, k1: int) -> None:
@@ -123,15 +128,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         if k1 > k0:
             progress.update(float(s.trace[k1 - 1, 0]))
         if pool is not None and k1 > k0:
-            if pending:
-                pending[-1].result()  # one chunk in flight at a time, in order
             pending.append(pool.submit(send_rows, k0, k1))
+            while pending and pending[0].done():
+                pending.pop(0).result()  # a failed send stops the run here
 
     t0 = time.perf_counter()
     with progress:
         result = loop.run(setup, chunk_ticks=args.chunk, on_chunk=on_chunk)
-        if pending:
-            pending[-1].result()
+        for f in pending:
+            f.result()
+    if pool is not None:
+        pool.shutdown()
     if sink is not None:
         sink.finish()
     wall = time.perf_counter() - t0

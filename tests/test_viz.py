@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
+import os
+import sys
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +22,7 @@ from teleop_mj.viz.rerun_log import (
     RerunSink,
     arm_points,
     log_trace,
+    lower_thread_priority,
     open_stream,
     scalar_series,
 )
@@ -144,6 +150,17 @@ def _read_rrd(path: Path) -> dict[str, dict[str, list]]:
     return out
 
 
+def _static_names(path: Path) -> dict[str, list[str]]:
+    """entity path -> the SeriesLines names logged statically for it."""
+    store = rr.chunk.RrdReader(path).stream().collect()
+    out: dict[str, list[str]] = {}
+    for chunk in store.stream():
+        rb = chunk.to_record_batch()
+        if chunk.is_static and "SeriesLines:names" in rb.schema.names:
+            out[chunk.entity_path] = rb.column("SeriesLines:names").to_pylist()[-1]
+    return out
+
+
 @pytest.mark.parametrize("n", [2, 1])
 def test_rrd_roundtrip_is_exact(tmp_path: Path, n: int) -> None:
     trace = synthetic_trace(n)
@@ -161,22 +178,36 @@ def test_rrd_roundtrip_is_exact(tmp_path: Path, n: int) -> None:
 
     rec = _read_rrd(path)
     t_ns = np.rint(trace["t"] * 1e9).astype(np.int64)
-    series = scalar_series(meta)
-    assert len({s.path for s in series}) == len(series)
-    for s in series:
+    layout = sink.layout
+    assert layout is not None
+    assert len({s.path for s in layout}) == len(layout)
+    assert {s.path for s in layout} <= {s.path for s in scalar_series(meta)}  # no extras here
+    for s in layout:
         got = rec["/" + s.path]
         np.testing.assert_array_equal(got["time_ns"], t_ns, err_msg=s.path)
         vals = np.array(got["Scalars:scalars"], dtype=np.float64)
-        assert vals.shape == (n_ticks, 1), s.path
-        np.testing.assert_array_equal(vals[:, 0], s.values(trace, 0, n_ticks), err_msg=s.path)
+        assert vals.shape == (n_ticks, len(s.lines)), s.path
+        np.testing.assert_array_equal(vals, s.values(trace, 0, n_ticks), err_msg=s.path)
 
-    # every trace signal is recorded somewhere, bit for bit
-    covered = {s.key for s in series if s.minus is None}
+    # every trace signal is recorded somewhere, bit for bit; no line reads a missing key
+    covered = {ln.key for s in layout for ln in s.lines if ln.minus is None}
     assert covered == set(trace) - {"t", "meta"}
-    f_env = np.array(rec[f"/plots/f_env/{meta['axis_names'][0]}/true"]["Scalars:scalars"])
+    ax = meta["axis_names"][0]
+    f_env = np.array(rec[f"/plots/f_env/{ax}"]["Scalars:scalars"])
     np.testing.assert_array_equal(f_env[:, 0], trace["f_env"][:, 0])
-    contact = np.array(rec["/plots/contact/in_contact"]["Scalars:scalars"])[:, 0]
+    np.testing.assert_array_equal(f_env[:, 1], trace["f_env_hat"][:, 0])
+    np.testing.assert_array_equal(f_env[:, 2], trace["f_env_hat_at_master"][:, 0])
+    err = np.array(rec[f"/plots/error/force/{ax}"]["Scalars:scalars"])
+    np.testing.assert_array_equal(err[:, 1], trace["f_env_hat"][:, 0] - trace["f_env"][:, 0])
+    contact = np.array(rec["/plots/contact"]["Scalars:scalars"])[:, 0]
     np.testing.assert_array_equal(contact, trace["in_contact"].astype(float))
+    # the synthetic trace has no s_slave: the sliding plot is left out, not sent empty
+    assert "/plots/sliding" not in rec
+
+    # each plot entity is styled once (static): one name and colour per line
+    names = _static_names(path)
+    for s in layout:
+        assert names["/" + s.path] == [ln.name for ln in s.lines], s.path
 
     # poses at the decimated rate, independent of the chunking
     stride = sink.pose_stride
@@ -203,15 +234,106 @@ def test_rrd_roundtrip_is_exact(tmp_path: Path, n: int) -> None:
     assert ("/world/wall" in static) == (meta["wall"] is not None)
 
 
+def _blueprint_views(path: Path) -> dict[str, str]:
+    """space origin -> display name of every view in the recording's blueprint."""
+    reader = rr.chunk.RrdReader(path)
+    (bp,) = reader.blueprints()
+    cols: dict[str, dict[str, Any]] = {}
+    for chunk in reader.stream(store=bp).collect().stream():
+        rb = chunk.to_record_batch()
+        for name in ("ViewBlueprint:space_origin", "ViewBlueprint:display_name"):
+            if name in rb.schema.names:
+                cols.setdefault(chunk.entity_path, {})[name] = rb.column(name).to_pylist()[-1][0]
+    return {
+        v["ViewBlueprint:space_origin"]: v.get("ViewBlueprint:display_name", "")
+        for v in cols.values()
+        if "ViewBlueprint:space_origin" in v
+    }
+
+
+def test_layout_follows_the_trace_keys(tmp_path: Path) -> None:
+    """Missing keys drop their lines; unknown per-tick signals go to plots/other/<key>."""
+    trace = synthetic_trace(2, n_ticks=600)
+    meta = _meta(trace)
+    del trace["x_master_hat_at_slave"]
+    trace["phase"] = (np.arange(600) // 100 % 2 + 1).astype(np.float64)
+    trace["x_target"] = np.random.default_rng(1).standard_normal((600, 2))
+    trace["s_slave"] = np.random.default_rng(2).standard_normal((600, 2))
+    path = tmp_path / "k.rrd"
+    stream = rr.RecordingStream("teleop_mj_test")
+    stream.set_sinks(rr.FileSink(path))
+    sink = RerunSink(stream, meta)
+    sink.start()
+    sink.send(trace, 0, 250)
+    sink.send(trace, 250, 600)
+    sink.finish()
+    rec = _read_rrd(path)
+    names = _static_names(path)
+    tracking = np.array(rec["/plots/tracking/x"]["Scalars:scalars"])
+    assert tracking.shape == (600, 2)
+    assert names["/plots/tracking/x"] == ["x_master x", "x_slave x"]
+    np.testing.assert_array_equal(
+        tracking, np.stack([trace["x_master"][:, 0], trace["x_slave"][:, 0]], 1)
+    )
+    phase = np.array(rec["/plots/other/phase"]["Scalars:scalars"])
+    np.testing.assert_array_equal(phase[:, 0], trace["phase"])
+    np.testing.assert_array_equal(
+        np.array(rec["/plots/other/x_target"]["Scalars:scalars"]), trace["x_target"]
+    )
+    np.testing.assert_array_equal(
+        np.array(rec["/plots/sliding"]["Scalars:scalars"]), trace["s_slave"]
+    )
+    views = _blueprint_views(path)
+    assert {"plots/other/phase", "plots/other/x_target", "plots/sliding", "world"} <= set(views)
+    assert views["plots/f_env/y"] == "f_env y [N]"
+    assert set(views) == {s.path for s in sink.layout or []} | {"world"}
+
+
 def test_open_stream_saves_to_file(tmp_path: Path) -> None:
     path = tmp_path / "s.rrd"
     stream = open_stream("teleop_mj_test", str(path), spawn=False, connect=None)
     assert isinstance(stream, rr.RecordingStream)
     trace = synthetic_trace(2, n_ticks=50)
     log_trace(stream, trace, _meta(trace))
-    assert len(_read_rrd(path)["/plots/f_env/y/hat"]["time_ns"]) == 50
+    assert len(_read_rrd(path)["/plots/f_env/y"]["time_ns"]) == 50
     with pytest.raises(ValueError, match="at least one"):
         open_stream("teleop_mj_test", None, spawn=False, connect=None)
+
+
+def test_open_stream_replaces_an_old_recording(tmp_path: Path) -> None:
+    path = tmp_path / "s.rrd"
+    path.write_bytes(b"not a recording" * 1000)
+    stream = open_stream("teleop_mj_test", str(path), spawn=False, connect=None)
+    trace = synthetic_trace(2, n_ticks=40)
+    log_trace(stream, trace, _meta(trace))
+    for t in threading.enumerate():
+        if t.name == "rerun-old-rrd":
+            t.join()
+    assert [p.name for p in tmp_path.iterdir()] == ["s.rrd"]
+    assert len(_read_rrd(path)["/plots/tracking/y"]["time_ns"]) == 40
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice is Linux")
+def test_recording_threads_have_low_priority(tmp_path: Path) -> None:
+    """Rerun's own threads (batching, encoding, writing) yield to the simulation."""
+
+    def threads() -> set[int]:
+        return {int(t) for t in os.listdir("/proc/self/task")}
+
+    main_nice = os.getpriority(os.PRIO_PROCESS, 0)
+    before = threads()
+    stream = open_stream("teleop_mj_test", str(tmp_path / "n.rrd"), spawn=False, connect=None)
+    stream.log("plots/x", rr.Scalars(1.0))
+    stream.flush()
+    nices = []
+    for tid in threads() - before:
+        with contextlib.suppress(OSError):  # a short-lived helper may be gone
+            nices.append(os.getpriority(os.PRIO_PROCESS, tid))
+    stream.disconnect()
+    assert nices and all(n == max(19, main_nice) for n in nices), nices
+    assert os.getpriority(os.PRIO_PROCESS, 0) == main_nice  # the caller is untouched
+    with ThreadPoolExecutor(1, initializer=lower_thread_priority) as ex:
+        assert ex.submit(os.getpriority, os.PRIO_PROCESS, 0).result() == max(19, main_nice)
 
 
 def test_send_rejects_overlap(tmp_path: Path) -> None:
@@ -250,7 +372,8 @@ def test_prismatic_arm_and_log_trace(tmp_path: Path) -> None:
     np.testing.assert_allclose(centers[:, 0], 3.0 + trace["q_slave"][k, 0], atol=1e-6)
     arrows = np.array(rec["/world/slave/f_env"]["Arrows3D:vectors"])[:, 0]
     np.testing.assert_allclose(arrows[:, 0], 0.05 * trace["f_env"][k, 0], atol=1e-6)
-    assert len(rec["/plots/tracking/x/slave"]["time_ns"]) == 300
+    assert len(rec["/plots/tracking/x"]["time_ns"]) == 300
+    assert np.array(rec["/plots/torque/slave"]["Scalars:scalars"]).shape == (300, 1)
 
 
 @pytest.mark.parametrize("n", [2, 1])

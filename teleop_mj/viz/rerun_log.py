@@ -9,23 +9,26 @@ Everything is on the duration timeline ``sim_time`` (seconds of simulated time, 
 Rerun as integer nanoseconds; ``t`` is rounded to the nearest nanosecond). Scalars are sent
 at every tick, bit-exact in float64; 3-D poses are decimated to ``pose_rate_hz``.
 
-Entity paths (``<ax>`` is each of ``meta["axis_names"]``, ``<arm>`` is master or slave,
-``<j>`` is ``q1 .. q<nq>``)::
+Scalar entities are grouped: one entity per plot, holding one float64 ``Scalars`` instance
+per line (in the order listed; ``SeriesLines`` names and colours them). Rerun's cost is per
+row of an entity, so a few multi-line entities cost much less than one entity per line.
+``<ax>`` is each of ``meta["axis_names"]``, ``<arm>`` is master or slave, ``q<j>`` runs
+over the joints::
 
-    plots/tracking/<ax>/{master, slave, master_hat_at_slave}   x_master, x_slave,
-                                                               x_master_hat_at_slave
-    plots/position/<arm>/<ax>/{true, hat}                      x_<arm>, x_<arm>_hat
-    plots/velocity/<arm>/<ax>/{true, hat}                      v_<arm>, v_<arm>_hat
-    plots/f_human/<ax>/{true, hat}                             f_human, f_human_hat
-    plots/f_env/<ax>/{true, hat, hat_at_master}                f_env, f_env_hat,
-                                                               f_env_hat_at_master
-    plots/error/position/<arm>/<ax>                            x_<arm>_hat - x_<arm>
-    plots/error/velocity/<arm>/<ax>                            v_<arm>_hat - v_<arm>
-    plots/error/f_human/<ax>                                   f_human_hat - f_human
-    plots/error/f_env/<ax>                                     f_env_hat - f_env
-    plots/contact/in_contact                                   in_contact (0.0 / 1.0)
-    plots/torque/<arm>/<j>                                     tau_<arm>[:, j]
-    plots/joint/<arm>/<j>                                      q_<arm>[:, j]
+    plots/tracking/<ax>            [x_master, x_slave, x_master_hat_at_slave]
+    plots/position/<arm>/<ax>      [x_<arm>, x_<arm>_hat]
+    plots/velocity/<arm>/<ax>      [v_<arm>, v_<arm>_hat]
+    plots/f_human/<ax>             [f_human, f_human_hat]
+    plots/f_env/<ax>               [f_env, f_env_hat, f_env_hat_at_master]
+    plots/error/position/<ax>      [x_master_hat - x_master, x_slave_hat - x_slave]
+    plots/error/velocity/<ax>      [v_master_hat - v_master, v_slave_hat - v_slave]
+    plots/error/force/<ax>         [f_human_hat - f_human, f_env_hat - f_env]
+    plots/torque/<arm>             [tau_<arm>[:, j] for each joint]
+    plots/joint/<arm>              [q_<arm>[:, j] for each joint]
+    plots/sliding                  [s_slave[:, i] for each axis]
+    plots/contact                  [in_contact (0.0 / 1.0)]
+    plots/other/<key>              [trace[key][:, c] for each column]: any other trace
+                                   signal (e.g. a scheme's own), so none is left out
 
     world                        view coordinates (right-handed, z up)
     world/wall                   Boxes3D (static)
@@ -38,18 +41,26 @@ Entity paths (``<ax>`` is each of ``meta["axis_names"]``, ``<arm>`` is master or
     world/master/f_human         Arrows3D at the master end effector (and f_human_hat)
     world/slave/f_env            Arrows3D at the slave end effector (and f_env_hat)
 
-Each time-series view of the default blueprint has one (signal, axis) node as its origin,
-so an estimate is always drawn over its ground truth.
+Each time-series view of the default blueprint shows one scalar entity, so an estimate is
+always drawn over its ground truth. The blueprint goes out with the first data (or at
+`finish`), once the trace's signals are known.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import re
+import sys
+import threading
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -67,145 +78,273 @@ _CART_HALF_SIZE = (0.08, 0.06, 0.04)  # m, drawing size of a prismatic cart
 
 
 def open_stream(
-    app_id: str, save: str | None, spawn: bool, connect: str | None
+    app_id: str,
+    save: str | None,
+    spawn: bool,
+    connect: str | None,
+    *,
+    background: bool = True,
 ) -> rr.RecordingStream:
     """Create an explicit recording stream (never the global one) with the requested sinks.
 
     ``save`` writes an .rrd file, ``spawn`` starts a local viewer and streams to it, and
     ``connect`` streams to a viewer at a gRPC URL (``""`` means Rerun's default URL). Sinks
-    combine; at least one must be requested.
+    combine; at least one must be requested. Characters Rerun does not accept in an
+    application id (``/``, ``.``, ...) become ``-``.
+
+    With ``background`` the stream and its sinks are created on a short-lived thread of
+    lowest CPU priority (`lower_thread_priority`), so the worker threads Rerun starts for
+    them (batching, encoding, writing) inherit that priority and yield to a simulation
+    running on the other cores.
     """
-    stream = rr.RecordingStream(app_id)
-    sinks: list[Any] = []
-    if save:
-        sinks.append(rr.FileSink(save))
+    if not (save or spawn or connect is not None):
+        raise ValueError("open_stream: give at least one of save, spawn or connect")
     if spawn:
         rr.spawn(connect=False)  # the spawned viewer listens on the default URL
-    if spawn or connect == "":
-        sinks.append(rr.GrpcSink())
-    if connect:
-        sinks.append(rr.GrpcSink(connect))
-    if not sinks:
-        raise ValueError("open_stream: give at least one of save, spawn or connect")
-    stream.set_sinks(*sinks)
-    return stream
+    if save:
+        _discard_old_file(save)
+
+    def create() -> rr.RecordingStream:
+        stream = rr.RecordingStream(re.sub(r"[^A-Za-z0-9_\-]", "-", app_id))
+        sinks: list[Any] = []
+        if save:
+            sinks.append(rr.FileSink(save))
+        if spawn or connect == "":
+            sinks.append(rr.GrpcSink())
+        if connect:
+            sinks.append(rr.GrpcSink(connect))
+        stream.set_sinks(*sinks)
+        return stream
+
+    if not background:
+        return create()
+    with ThreadPoolExecutor(max_workers=1, initializer=lower_thread_priority) as ex:
+        return ex.submit(create).result()
+
+
+def _discard_old_file(path: str) -> None:
+    """Move an existing file at ``path`` aside and delete it on a low-priority thread.
+
+    Writing the new recording over the old file would truncate it, and ext4 then writes
+    the whole new file out when it is closed (``auto_da_alloc``): ~0.15 s for 400 MB at the
+    end of the run. Deleting a large file takes about as long, hence the thread.
+    """
+    if not os.path.isfile(path):
+        return
+    old = f"{path}.{os.getpid()}.old"
+    try:
+        os.replace(path, old)
+    except OSError:
+        return  # the sink truncates it instead
+
+    def remove() -> None:
+        lower_thread_priority()
+        with contextlib.suppress(OSError):
+            os.remove(old)
+
+    threading.Thread(target=remove, name="rerun-old-rrd", daemon=False).start()
+
+
+def lower_thread_priority(nice: int = 19) -> None:
+    """Give the calling thread the lowest CPU priority (Linux, where nice is per thread).
+
+    Threads it starts inherit the priority. Elsewhere nice applies to the whole process,
+    so this does nothing there.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError):
+        if os.getpriority(os.PRIO_PROCESS, 0) < nice:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
 
 
 @dataclass(frozen=True)
-class _Series:
-    """One scalar entity: ``trace[key][:, col]``, minus ``trace[minus][:, col]`` if given."""
+class _Line:
+    """One line of a plot: ``trace[key][:, col]``, minus ``trace[minus][:, col]`` if given."""
 
-    path: str
     name: str
     color: tuple[int, int, int]
     key: str
     col: int | None = None
     minus: str | None = None
 
-    def values(self, trace: Mapping[str, np.ndarray], k0: int, k1: int) -> np.ndarray:
-        """The float64 samples [k0, k1) of this series."""
-        a = trace[self.key]
-        v = a[k0:k1] if self.col is None else a[k0:k1, self.col]
-        if self.minus is not None:
-            b = trace[self.minus]
-            v = v - (b[k0:k1] if self.col is None else b[k0:k1, self.col])
-        return np.ascontiguousarray(v, dtype=np.float64)
-
     def keys(self) -> tuple[str, ...]:
-        """Trace keys this series reads."""
+        """Trace keys this line reads."""
         return (self.key,) if self.minus is None else (self.key, self.minus)
 
 
+@dataclass(frozen=True)
+class _Series:
+    """One scalar entity (one plot): a float64 instance per line at every tick."""
+
+    path: str
+    title: str
+    lines: tuple[_Line, ...]
+
+    def keys(self) -> tuple[str, ...]:
+        """Trace keys this entity reads."""
+        return tuple(dict.fromkeys(k for ln in self.lines for k in ln.keys()))
+
+    def values(self, trace: Mapping[str, np.ndarray], k0: int, k1: int) -> np.ndarray:
+        """The float64 samples [k0, k1) of this entity, shape (k1 - k0, number of lines)."""
+        out = np.empty((k1 - k0, len(self.lines)))
+        for j, ln in enumerate(self.lines):
+            out[:, j] = _column(trace[ln.key], ln.col, k0, k1)
+            if ln.minus is not None:
+                out[:, j] -= _column(trace[ln.minus], ln.col, k0, k1)
+        return out
+
+
+def _column(a: np.ndarray, col: int | None, k0: int, k1: int) -> np.ndarray:
+    a = np.asarray(a)
+    return a[k0:k1] if col is None else a[k0:k1, col]
+
+
 def scalar_series(meta: Mapping[str, Any]) -> list[_Series]:
-    """Every scalar entity the sink records for a trace with this meta, in send order."""
+    """Every scalar entity the sink records for a trace with this meta, in send order.
+
+    Signals outside this layout (a scheme's own trace keys) are added by the sink as
+    ``plots/other/<key>`` when it first sees them (see `other_series`).
+    """
     axes = list(meta["axis_names"])
     nq = int(meta["nq"])
+    pu = meta.get("position_unit", "")
+    fu = meta.get("force_unit", "")
+    units = {"x": pu, "v": f"{pu}/s"}
+    cm, cs = _ARM_COLOR["master"], _ARM_COLOR["slave"]
     out: list[_Series] = []
     for i, ax in enumerate(axes):
-        out += [
+        out.append(
             _Series(
-                f"plots/tracking/{ax}/master", f"master {ax}", _ARM_COLOR["master"], "x_master", i
-            ),
-            _Series(f"plots/tracking/{ax}/slave", f"slave {ax}", _ARM_COLOR["slave"], "x_slave", i),
-            _Series(
-                f"plots/tracking/{ax}/master_hat_at_slave",
-                f"master {ax} at slave",
-                _DELAYED_COLOR,
-                "x_master_hat_at_slave",
-                i,
-            ),
-        ]
-        for arm in ARMS:
-            c = _ARM_COLOR[arm]
-            for sig, sym in (("position", "x"), ("velocity", "v")):
-                base = f"plots/{sig}/{arm}/{ax}"
-                out += [
-                    _Series(f"{base}/true", f"{sym}_{arm} {ax}", c, f"{sym}_{arm}", i),
-                    _Series(
-                        f"{base}/hat", f"{sym}_{arm}_hat {ax}", _HAT_COLOR, f"{sym}_{arm}_hat", i
+                f"plots/tracking/{ax}",
+                f"tracking {ax} [{pu}]",
+                (
+                    _Line(f"x_master {ax}", cm, "x_master", i),
+                    _Line(f"x_slave {ax}", cs, "x_slave", i),
+                    _Line(
+                        f"x_master_hat {ax} at slave", _DELAYED_COLOR, "x_master_hat_at_slave", i
                     ),
-                ]
+                ),
+            )
+        )
+        for sig, sym in (("position", "x"), ("velocity", "v")):
+            for arm in ARMS:
+                key = f"{sym}_{arm}"
+                out.append(
+                    _Series(
+                        f"plots/{sig}/{arm}/{ax}",
+                        f"{key} {ax} [{units[sym]}]",
+                        (
+                            _Line(f"{key} {ax}", _ARM_COLOR[arm], key, i),
+                            _Line(f"{key}_hat {ax}", _HAT_COLOR, f"{key}_hat", i),
+                        ),
+                    )
+                )
         out += [
             _Series(
-                f"plots/f_human/{ax}/true", f"f_human {ax}", _ARM_COLOR["master"], "f_human", i
+                f"plots/f_human/{ax}",
+                f"f_human {ax} [{fu}]",
+                (
+                    _Line(f"f_human {ax}", cm, "f_human", i),
+                    _Line(f"f_human_hat {ax}", _HAT_COLOR, "f_human_hat", i),
+                ),
             ),
-            _Series(f"plots/f_human/{ax}/hat", f"f_human_hat {ax}", _HAT_COLOR, "f_human_hat", i),
-            _Series(f"plots/f_env/{ax}/true", f"f_env {ax}", _ARM_COLOR["slave"], "f_env", i),
-            _Series(f"plots/f_env/{ax}/hat", f"f_env_hat {ax}", _HAT_COLOR, "f_env_hat", i),
             _Series(
-                f"plots/f_env/{ax}/hat_at_master",
-                f"f_env_hat {ax} at master",
-                _DELAYED_COLOR,
-                "f_env_hat_at_master",
-                i,
+                f"plots/f_env/{ax}",
+                f"f_env {ax} [{fu}]",
+                (
+                    _Line(f"f_env {ax}", cs, "f_env", i),
+                    _Line(f"f_env_hat {ax}", _HAT_COLOR, "f_env_hat", i),
+                    _Line(f"f_env_hat {ax} at master", _DELAYED_COLOR, "f_env_hat_at_master", i),
+                ),
             ),
         ]
-        for arm in ARMS:
-            c = _ARM_COLOR[arm]
-            out += [
+        for sig, sym in (("position", "x"), ("velocity", "v")):
+            out.append(
                 _Series(
-                    f"plots/error/position/{arm}/{ax}",
-                    f"x_{arm} error {ax}",
-                    c,
-                    f"x_{arm}_hat",
-                    i,
-                    f"x_{arm}",
-                ),
-                _Series(
-                    f"plots/error/velocity/{arm}/{ax}",
-                    f"v_{arm} error {ax}",
-                    c,
-                    f"v_{arm}_hat",
-                    i,
-                    f"v_{arm}",
-                ),
-            ]
-        out += [
+                    f"plots/error/{sig}/{ax}",
+                    f"{sym} error {ax} [{units[sym]}]",
+                    tuple(
+                        _Line(
+                            f"{sym}_{a} error {ax}",
+                            _ARM_COLOR[a],
+                            f"{sym}_{a}_hat",
+                            i,
+                            f"{sym}_{a}",
+                        )
+                        for a in ARMS
+                    ),
+                )
+            )
+        out.append(
             _Series(
-                f"plots/error/f_human/{ax}",
-                f"f_human error {ax}",
-                _ARM_COLOR["master"],
-                "f_human_hat",
-                i,
-                "f_human",
-            ),
-            _Series(
-                f"plots/error/f_env/{ax}",
-                f"f_env error {ax}",
-                _ARM_COLOR["slave"],
-                "f_env_hat",
-                i,
-                "f_env",
-            ),
-        ]
-    out.append(_Series("plots/contact/in_contact", "in contact", (0, 0, 0), "in_contact"))
+                f"plots/error/force/{ax}",
+                f"force error {ax} [{fu}]",
+                (
+                    _Line(f"f_human error {ax}", cm, "f_human_hat", i, "f_human"),
+                    _Line(f"f_env error {ax}", cs, "f_env_hat", i, "f_env"),
+                ),
+            )
+        )
     for arm in ARMS:
-        for j in range(nq):
-            c = _AXIS_COLORS[j % len(_AXIS_COLORS)]
-            out += [
-                _Series(f"plots/torque/{arm}/q{j + 1}", f"tau_{arm} q{j + 1}", c, f"tau_{arm}", j),
-                _Series(f"plots/joint/{arm}/q{j + 1}", f"q_{arm} q{j + 1}", c, f"q_{arm}", j),
-            ]
+        for sig, sym in (("torque", "tau"), ("joint", "q")):
+            out.append(
+                _Series(
+                    f"plots/{sig}/{arm}",
+                    f"{sym}_{arm} [{_joint_unit(meta, arm, sym)}]",
+                    tuple(
+                        _Line(
+                            f"{sym}_{arm} q{j + 1}",
+                            _AXIS_COLORS[j % len(_AXIS_COLORS)],
+                            f"{sym}_{arm}",
+                            j,
+                        )
+                        for j in range(nq)
+                    ),
+                )
+            )
+    out.append(
+        _Series(
+            "plots/sliding",
+            f"s_slave [{pu}/s]",
+            tuple(
+                _Line(f"s_slave {ax}", _AXIS_COLORS[i % len(_AXIS_COLORS)], "s_slave", i)
+                for i, ax in enumerate(axes)
+            ),
+        )
+    )
+    out.append(
+        _Series("plots/contact", "in contact", (_Line("in contact", (0, 0, 0), "in_contact"),))
+    )
+    return out
+
+
+def _joint_unit(meta: Mapping[str, Any], arm: str, sym: str) -> str:
+    prismatic = meta.get("arms", {}).get(arm, {}).get("kind") == "prismatic"
+    if sym == "tau":
+        return "N" if prismatic else "N m"
+    return "m" if prismatic else "rad"
+
+
+def other_series(
+    trace: Mapping[str, np.ndarray], known: Sequence[_Series], skip: Sequence[str] = ("t", "meta")
+) -> list[_Series]:
+    """``plots/other/<key>`` entities for the per-tick trace signals the layout leaves out."""
+    covered = {k for s in known for k in s.keys()} | set(skip)
+    n = len(trace["t"])
+    out: list[_Series] = []
+    for key, a in trace.items():
+        a = np.asarray(a)
+        if key in covered or a.ndim not in (1, 2) or len(a) != n or a.dtype.kind not in "biuf":
+            continue
+        if a.ndim == 1:
+            lines: tuple[_Line, ...] = (_Line(key, _AXIS_COLORS[0], key),)
+        else:
+            lines = tuple(
+                _Line(f"{key}[{c}]", _AXIS_COLORS[c % len(_AXIS_COLORS)], key, c)
+                for c in range(a.shape[1])
+            )
+        out.append(_Series(f"plots/other/{key}", key, lines))
     return out
 
 
@@ -301,6 +440,16 @@ def _send_or_log(
         stream.log(path, archetype(**row))
 
 
+@dataclass(frozen=True)
+class _ArrowBatch:
+    """A ready arrow array as a component batch (``as_arrow_array`` is all Rerun reads)."""
+
+    array: pa.Array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
 def _to_ns(t: np.ndarray) -> np.ndarray:
     """Seconds -> timedelta64[ns], rounded to the nearest nanosecond."""
     return np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64).view("m8[ns]")
@@ -312,6 +461,10 @@ class RerunSink:
     ``meta`` is the trace's meta dict (see the trace format). ``pose_rate_hz`` caps the
     sim-time rate of 3-D poses (ticks with ``k % stride == 0``, so chunking does not change
     which ticks are drawn); ``force_scale`` is the arrow length per newton (m/N).
+
+    The scalar layout is fixed by the keys of the first trace given to `send`: lines whose
+    keys are missing are left out, and every other per-tick signal of the trace goes to
+    ``plots/other/<key>``. Styles and the default blueprint go out with that first send.
     """
 
     def __init__(
@@ -336,65 +489,50 @@ class RerunSink:
         self.pose_stride = max(1, math.ceil(1.0 / (pose_rate_hz * period) - 1e-9))
         self.force_scale = float(force_scale)
         self.series = scalar_series(meta)
+        self.layout: list[_Series] | None = None  # set by the first send
+        self._keys: list[str] = []  # trace keys the layout reads
+        self._blueprint_sent = False
         self._sent_until = 0
+        self._offsets: dict[tuple[int, int], pa.Array] = {}
 
     # -- static content -------------------------------------------------------------
 
     def blueprint(self) -> rrb.Blueprint:
-        """Default layout: the 3-D scene on the left, tabs of time series on the right."""
-        axes = self.axis_names
-        pu = self.meta.get("position_unit", "")
-        fu = self.meta.get("force_unit", "")
+        """Default layout: the 3-D scene on the left, tabs of time series on the right.
 
-        def ts(origin: str, name: str) -> rrb.TimeSeriesView:
-            return rrb.TimeSeriesView(
-                origin=origin, name=name, plot_legend=rrb.PlotLegend(visible=True)
-            )
+        One view per scalar entity of the layout (of the full default layout before the
+        first send).
+        """
+        layout = self.layout if self.layout is not None else self.series
+        n_ax = len(self.axis_names)
 
-        n_ax = len(axes)
-        overview = rrb.Grid(
-            *[ts(f"plots/tracking/{ax}", f"tracking {ax} [{pu}]") for ax in axes],
-            *[ts(f"plots/f_human/{ax}", f"f_human {ax} [{fu}]") for ax in axes],
-            *[ts(f"plots/f_env/{ax}", f"f_env {ax} [{fu}]") for ax in axes],
-            grid_columns=n_ax,
-            name="Tracking & forces",
-        )
-        estimates = rrb.Grid(
-            *[
-                ts(f"plots/{sig}/{arm}/{ax}", f"{sym}_{arm} {ax} [{unit}]")
-                for sig, sym, unit in (("position", "x", pu), ("velocity", "v", f"{pu}/s"))
-                for arm in ARMS
-                for ax in axes
-            ],
-            grid_columns=n_ax * 2,
-            name="Observers",
-        )
-        errors = rrb.Grid(
-            *[
-                ts(f"plots/error/position/{arm}/{ax}", f"x_{arm} error {ax} [{pu}]")
-                for arm in ARMS
-                for ax in axes
-            ],
-            *[
-                ts(f"plots/error/velocity/{arm}/{ax}", f"v_{arm} error {ax} [{pu}/s]")
-                for arm in ARMS
-                for ax in axes
-            ],
-            *[
-                ts(f"plots/error/{f}/{ax}", f"{f} error {ax} [{fu}]")
-                for f in ("f_human", "f_env")
-                for ax in axes
-            ],
-            grid_columns=n_ax * 2,
-            name="Estimation errors",
-        )
-        joints = rrb.Grid(
-            *[ts(f"plots/torque/{arm}", f"tau_{arm} [N m]") for arm in ARMS],
-            *[ts(f"plots/joint/{arm}", f"q_{arm} [rad]") for arm in ARMS],
-            ts("plots/contact", "in contact"),
-            grid_columns=2,
-            name="Joints & contact",
-        )
+        def grid(name: str, prefixes: Sequence[str], columns: int) -> rrb.Grid | None:
+            views = [
+                rrb.TimeSeriesView(
+                    origin=s.path, name=s.title, plot_legend=rrb.PlotLegend(visible=True)
+                )
+                for p in prefixes
+                for s in layout
+                if s.path == p or s.path.startswith(p + "/")
+            ]
+            return rrb.Grid(*views, grid_columns=columns, name=name) if views else None
+
+        tabs = [
+            grid("Tracking & forces", ["plots/tracking", "plots/f_human", "plots/f_env"], n_ax),
+            grid(
+                "Observers",
+                [f"plots/{sig}/{arm}" for sig in ("position", "velocity") for arm in ARMS],
+                n_ax * 2,
+            ),
+            grid("Estimation errors", ["plots/error"], 3 if n_ax > 1 else 1),
+            grid(
+                "Joints & contact",
+                [f"plots/{sig}/{arm}" for sig in ("torque", "joint") for arm in ARMS]
+                + ["plots/sliding", "plots/contact"],
+                2,
+            ),
+            grid("Other signals", ["plots/other"], 2),
+        ]
         bases = np.array([self.arms[a]["base_world"] for a in ARMS], dtype=np.float64)
         reach = max(sum(self.arms[a].get("link_lengths", [1.0])) for a in ARMS)
         center = bases.mean(axis=0)
@@ -405,19 +543,15 @@ class RerunSink:
             eye_up=(0.0, 0.0, 1.0),
         )
         scene = rrb.Spatial3DView(origin="world", name="Arms", eye_controls=eye)
-        right = rrb.Tabs(overview, estimates, errors, joints, active_tab=0)
+        right = rrb.Tabs(*[t for t in tabs if t is not None], active_tab=0)
         return rrb.Blueprint(
             rrb.Horizontal(scene, right, column_shares=[2, 3]), collapse_panels=False
         )
 
     def start(self) -> None:
-        """Log static styling, the wall and the arm colours, and send the default blueprint."""
+        """Log the static 3-D scene: view coordinates, the wall, rails and arm colours."""
         s = self.stream
         s.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        for ser in self.series:
-            s.log(
-                ser.path, rr.SeriesLines(names=ser.name, colors=ser.color, widths=1.5), static=True
-            )
         wall = self.meta.get("wall")
         if wall:
             center, half = _wall_box(wall)
@@ -471,7 +605,47 @@ class RerunSink:
             ("world/slave/f_env_hat", _HAT_COLOR),
         ):
             s.log(path, rr.Arrows3D.from_fields(colors=[color], radii=0.01), static=True)
-        s.send_blueprint(self.blueprint())
+
+    def _set_layout(self, trace: Mapping[str, np.ndarray]) -> None:
+        """Fix the scalar layout from the trace's keys; log its styles and the blueprint."""
+        layout = []
+        for ser in self.series:
+            lines = tuple(ln for ln in ser.lines if all(k in trace for k in ln.keys()))
+            if lines:
+                layout.append(_Series(ser.path, ser.title, lines))
+        self.layout = layout + other_series(trace, self.series)
+        self._keys = list(dict.fromkeys(k for ser in self.layout for k in ser.keys()))
+        for ser in self.layout:
+            self.stream.log(
+                ser.path,
+                rr.SeriesLines(
+                    names=[ln.name for ln in ser.lines],
+                    colors=[ln.color for ln in ser.lines],
+                    widths=[1.5] * len(ser.lines),
+                ),
+                static=True,
+            )
+        self._send_blueprint()
+
+    def _send_blueprint(self) -> None:
+        if not self._blueprint_sent:
+            self.stream.send_blueprint(self.blueprint())
+            self._blueprint_sent = True
+
+    def _column(self, values: np.ndarray) -> rr.ComponentColumn:
+        """A Scalars column of len(values) rows with values.shape[1] instances each.
+
+        The arrow arrays wrap ``values`` without a copy (Rerun's own converters copy).
+        """
+        m, k = values.shape
+        offsets = self._offsets.get((m, k))
+        if offsets is None:
+            offsets = pa.array(np.arange(0, m * k + 1, k, dtype=np.int32))
+            self._offsets = {(m, k): offsets}  # chunks mostly have one size
+        flat = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+        return rr.ComponentColumn(
+            rr.Scalars.descriptor_scalars(), _ArrowBatch(pa.array(flat)), offsets=offsets
+        )
 
     # -- data ---------------------------------------------------------------------------
 
@@ -479,8 +653,8 @@ class RerunSink:
         """Send samples [k0, k1) of every trace signal (columnar, on ``sim_time``).
 
         Scalars go out at every tick; poses and force arrows at ticks divisible by the pose
-        stride. Chunks must not overlap earlier ones (no sample is recorded twice); keys
-        missing from the trace are skipped.
+        stride. Chunks must not overlap earlier ones (no sample is recorded twice). The first
+        call fixes the scalar layout from the trace's keys (see the class docstring).
         """
         if not 0 <= k0 <= k1 <= len(trace["t"]):
             raise ValueError(f"bad sample range [{k0}, {k1}) for {len(trace['t'])} ticks")
@@ -490,15 +664,17 @@ class RerunSink:
             )
         if k1 == k0:
             return
+        if self.layout is None:
+            self._set_layout(trace)
+        assert self.layout is not None
         s = self.stream
-        times = rr.TimeColumn(TIMELINE, duration=_to_ns(trace["t"][k0:k1]))
-        for ser in self.series:
-            if all(key in trace for key in ser.keys()):
-                s.send_columns(
-                    ser.path,
-                    indexes=[times],
-                    columns=rr.Scalars.columns(scalars=ser.values(trace, k0, k1)),
-                )
+        times = [rr.TimeColumn(TIMELINE, duration=_to_ns(trace["t"][k0:k1]))]
+        # one contiguous copy of each signal's rows (the trace is often a strided view of a
+        # row-major array), read by every entity that uses it
+        rows = {k: np.array(trace[k][k0:k1], dtype=np.float64) for k in self._keys}
+        m = k1 - k0
+        for ser in self.layout:
+            s.send_columns(ser.path, indexes=times, columns=[self._column(ser.values(rows, 0, m))])
         first = k0 + (-k0) % self.pose_stride
         idx = np.arange(first, k1, self.pose_stride)
         if len(idx):
@@ -556,7 +732,8 @@ class RerunSink:
                     )
 
     def finish(self) -> None:
-        """Flush everything sent so far and close the stream's sinks."""
+        """Send the blueprint if no data did, flush everything and close the stream's sinks."""
+        self._send_blueprint()
         self.stream.flush()
         self.stream.disconnect()
 
