@@ -537,8 +537,9 @@ class RerunSink:
         reach = max(sum(self.arms[a].get("link_lengths", [1.0])) for a in ARMS)
         center = bases.mean(axis=0)
         span = float(np.ptp(bases[:, 0])) + 2.0 * reach
+        # from above and in front, far enough for both arms in a narrow view
         eye = rrb.EyeControls3D(
-            position=center + np.array([0.0, -0.6 * span, 0.9 * span]),
+            position=center + np.array([0.0, -0.65 * span, 1.3 * span]),
             look_target=center,
             eye_up=(0.0, 0.0, 1.0),
         )
