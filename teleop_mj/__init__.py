@@ -8,6 +8,11 @@ from pathlib import Path
 
 __version__ = "0.1.0"
 
+# The testbed never renders through MuJoCo (Rerun draws the scene): without this, importing
+# mujoco imports glfw, whose library search starts a Python subprocess per candidate
+# library on every import. A user's own MUJOCO_GL setting wins.
+os.environ.setdefault("MUJOCO_GL", "disable")
+
 
 def _numba_cache_dir() -> str:
     """A JIT cache directory keyed on the package's sources.
