@@ -533,11 +533,26 @@ def run(
     on_chunk: Callable[[Setup, int, int], None] | None = None,
 ) -> RunResult:
     """Run the whole scenario in chunks; stop at divergence or engine warnings."""
+    return run_chunked(setup, advance, unpack_trace, chunk_ticks, on_chunk)
+
+
+def run_chunked(
+    setup: Any,
+    advance_to: Callable[[Any, int], int],
+    unpack: Callable[[Any, int], dict[str, np.ndarray]],
+    chunk_ticks: int,
+    on_chunk: Callable[[Any, int, int], None] | None = None,
+) -> RunResult:
+    """Advance ``setup`` chunk by chunk until done, a status code, or an engine warning.
+
+    Shared by every scheme: ``setup`` has ``next_tick``, ``ticks``, ``status`` (code, sim
+    time), ``trace`` (time in column 0), ``plant.warnings()`` and ``meta``.
+    """
     message = ""
     diverged = False
     while setup.next_tick < setup.ticks:
         k0 = setup.next_tick
-        k = advance(setup, min(setup.ticks, k0 + chunk_ticks))
+        k = advance_to(setup, min(setup.ticks, k0 + chunk_ticks))
         if on_chunk is not None:
             on_chunk(setup, k0, k)
         code = int(setup.status[0])
@@ -554,7 +569,7 @@ def run(
             message = f"stopped at t = {t_last:.6f} s: engine warnings: {', '.join(warn)}"
             break
     done = setup.next_tick
-    return RunResult(unpack_trace(setup, done), setup.meta, done, setup.ticks, diverged, message)
+    return RunResult(unpack(setup, done), setup.meta, done, setup.ticks, diverged, message)
 
 
 def unpack_trace(setup: Setup, ticks: int) -> dict[str, np.ndarray]:

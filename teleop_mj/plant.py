@@ -75,6 +75,18 @@ mj_step2_c = types.ExternalFunction("mj_step2", _STEP_SIG)
 mj_step_c = types.ExternalFunction("mj_step", _STEP_SIG)
 
 
+def engine_warnings(data: mujoco.MjData) -> list[str]:
+    """MuJoCo's warnings raised so far in ``data`` (instability, bad accelerations, ...)."""
+    out = []
+    for name in dir(mujoco.mjtWarning):
+        if not name.startswith("mjWARN_"):
+            continue
+        info = data.warning[int(getattr(mujoco.mjtWarning, name))]
+        if info.number > 0:
+            out.append(f"{name} (x{info.number}, info {info.lastinfo})")
+    return out
+
+
 def planar_fk(q: np.ndarray, l1: float, l2: float) -> np.ndarray:
     """Tip position of a planar two-link arm in its base frame."""
     return np.array(
@@ -323,11 +335,4 @@ class Plant:
 
     def warnings(self) -> list[str]:
         """Engine warnings raised so far (instability, bad accelerations, ...)."""
-        out = []
-        for name in dir(mujoco.mjtWarning):
-            if not name.startswith("mjWARN_"):
-                continue
-            info = self.data.warning[int(getattr(mujoco.mjtWarning, name))]
-            if info.number > 0:
-                out.append(f"{name} (x{info.number}, info {info.lastinfo})")
-        return out
+        return engine_warnings(self.data)

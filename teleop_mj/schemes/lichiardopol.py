@@ -123,10 +123,9 @@ from teleop_mj.filters import lowpass_step
 from teleop_mj.loop import (
     ST_LIMIT,
     ST_NONFINITE,
-    ST_OK,
     ST_RESET,
-    STATUS_TEXT,
     RunResult,
+    run_chunked,
     save_trace,
 )
 from teleop_mj.operator import profile_eval
@@ -527,28 +526,7 @@ def run(
     on_chunk: Callable[[Setup, int, int], None] | None = None,
 ) -> RunResult:
     """Run the whole scenario in chunks; stop at divergence or engine warnings."""
-    message = ""
-    diverged = False
-    while setup.next_tick < setup.ticks:
-        k0 = setup.next_tick
-        k = advance(setup, min(setup.ticks, k0 + chunk_ticks))
-        if on_chunk is not None:
-            on_chunk(setup, k0, k)
-        code = int(setup.status[0])
-        warn = setup.plant.warnings()
-        if code != ST_OK:
-            diverged = True
-            message = f"diverged at t = {setup.status[1]:.6f} s: {STATUS_TEXT[code]}"
-            if warn:
-                message += f"; engine warnings: {', '.join(warn)}"
-            break
-        if warn:
-            diverged = True
-            t_last = setup.trace[k - 1, 0] if k > 0 else 0.0
-            message = f"stopped at t = {t_last:.6f} s: engine warnings: {', '.join(warn)}"
-            break
-    done = setup.next_tick
-    return RunResult(unpack_trace(setup, done), setup.meta, done, setup.ticks, diverged, message)
+    return run_chunked(setup, advance, unpack_trace, chunk_ticks, on_chunk)
 
 
 # --------------------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from teleop_mj.config import MODELS_DIR
+from teleop_mj.plant import engine_warnings
 from teleop_mj.schemes.lichiardopol_config import CART_MASS_KG, LichiardopolScenario
 
 # Layout of the integer index vector the compiled loop reads (addresses into MjData arrays).
@@ -140,11 +141,4 @@ class SliderPlant:
 
     def warnings(self) -> list[str]:
         """Engine warnings raised so far (instability, bad accelerations, ...)."""
-        out = []
-        for name in dir(mujoco.mjtWarning):
-            if not name.startswith("mjWARN_"):
-                continue
-            info = self.data.warning[int(getattr(mujoco.mjtWarning, name))]
-            if info.number > 0:
-                out.append(f"{name} (x{info.number}, info {info.lastinfo})")
-        return out
+        return engine_warnings(self.data)
