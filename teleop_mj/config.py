@@ -236,7 +236,8 @@ class Scenario(_Strict):
         return len(self.arms.q0)
 
 
-def _format_error(err: ValidationError) -> str:
+def format_validation_error(err: ValidationError) -> str:
+    """One line naming the first offending field of a pydantic validation error."""
     first = err.errors()[0]
     loc = ".".join(str(p) for p in first["loc"])
     msg = first["msg"]
@@ -276,8 +277,8 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str]) -> dict[str, Any]
     return raw
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Read, override and validate a scenario; raise :class:`ScenarioError` with one line."""
+def read_scenario_mapping(path: str | Path, overrides: list[str] | None = None) -> dict[str, Any]:
+    """The raw mapping of a scenario file with ``--set`` overrides applied (any scheme)."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
@@ -287,11 +288,16 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
         raise ScenarioError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from exc
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: a scenario is a mapping of keys")
-    raw = apply_overrides(raw, overrides or [])
+    return apply_overrides(raw, overrides or [])
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read, override and validate a scenario; raise :class:`ScenarioError` with one line."""
+    raw = read_scenario_mapping(path, overrides)
     try:
         return Scenario.model_validate(raw)
     except ValidationError as exc:
-        raise ScenarioError(_format_error(exc)) from None
+        raise ScenarioError(format_validation_error(exc)) from None
 
 
 def dump_scenario(sc: Scenario) -> str:

@@ -122,12 +122,13 @@ def compute_metrics(
         "time_s": float(c.sum() * dt),
         "transitions": int(np.count_nonzero(np.diff(c.astype(np.int8)))),
     }
-    return _clean(out)
+    return json_clean(out)
 
 
-def _clean(obj: Any) -> Any:
+def json_clean(obj: Any) -> Any:
+    """Nested dicts with NaN/inf floats replaced by None (strict JSON)."""
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {k: json_clean(v) for k, v in obj.items()}
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj

@@ -128,6 +128,7 @@ from teleop_mj.loop import (
     run_chunked,
     save_trace,
 )
+from teleop_mj.metrics import json_clean
 from teleop_mj.operator import profile_eval
 from teleop_mj.schemes import lichiardopol_plant as LP
 from teleop_mj.schemes.lichiardopol_config import (
@@ -598,15 +599,7 @@ def compute_metrics(
         if t.size
         else None
     )
-    return _clean(out)
-
-
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
+    return json_clean(out)
 
 
 def summary(metrics: dict[str, Any], result: RunResult, wall: float) -> str:

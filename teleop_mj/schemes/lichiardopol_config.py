@@ -18,7 +18,12 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from teleop_mj.config import MODELS_DIR, ScenarioError, apply_overrides
+from teleop_mj.config import (
+    MODELS_DIR,
+    ScenarioError,
+    format_validation_error,
+    read_scenario_mapping,
+)
 
 StrictPos = Annotated[float, Field(gt=0.0)]
 Pos = Annotated[float, Field(ge=0.0)]
@@ -196,30 +201,9 @@ class LichiardopolScenario(_Strict):
         return max(abs(x) for _, x in self.operator.target)
 
 
-def _format_error(err: ValidationError) -> str:
-    first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
-    msg = str(first["msg"])
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, ") :]
-    if first["type"] != "value_error" and "input" in first:
-        return f"{loc}: {msg} (got {first['input']!r})" if loc else msg
-    return f"{loc}: {msg}" if loc and not msg.startswith(loc) else msg
-
-
 def load_lichiardopol(path: str | Path, overrides: list[str] | None = None) -> LichiardopolScenario:
     """Read, override and validate a scenario; raise :class:`ScenarioError` (one line)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"scenario file not found: {path}")
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from exc
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{path}: a scenario is a mapping of keys")
-    raw = apply_overrides(raw, overrides or [])
-    return validate_lichiardopol(raw)
+    return validate_lichiardopol(read_scenario_mapping(path, overrides))
 
 
 def validate_lichiardopol(raw: dict[str, Any]) -> LichiardopolScenario:
@@ -227,7 +211,7 @@ def validate_lichiardopol(raw: dict[str, Any]) -> LichiardopolScenario:
     try:
         return LichiardopolScenario.model_validate(raw)
     except ValidationError as exc:
-        raise ScenarioError(_format_error(exc)) from None
+        raise ScenarioError(format_validation_error(exc)) from None
 
 
 def dump_lichiardopol(sc: LichiardopolScenario) -> str:
